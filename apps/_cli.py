@@ -47,10 +47,14 @@ SPH_DEFAULTS = {
     "sph.balsara": False,
     "sph.h_tol": 1e-3,
     "sph.h_max_iter": 30,
+    "sph.h_iterate_all": False,
     "sph.fixed_h": False,
     "sph.guard": True,
     "sph.cell_fraction": 1.0,
     "sph.conductivity": 0.0,
+    "sph.alpha_switch": False,
+    "sph.alpha_min": 0.1,
+    "sph.alpha_decay": 0.1,
 }
 
 RUN_DEFAULTS = {
@@ -210,12 +214,12 @@ def validate_common(scene: Scene, params: Parameters) -> None:
         raise ValueError(f"run.fps must be > 0, got {params['run.fps']}")
     if scene.gamma_key and params[scene.gamma_key] <= 1.0:
         raise ValueError(f"gamma must be > 1, got {params[scene.gamma_key]}")
-    for key in ("sph.eta", "sph.cfl", "sph.acc_cfl", "sph.h_tol", "sph.cell_fraction"):
+    for key in ("sph.eta", "sph.cfl", "sph.acc_cfl", "sph.h_tol", "sph.cell_fraction", "sph.alpha_decay"):
         if not params[key] > 0:
             raise ValueError(f"{key} must be > 0, got {params[key]}")
     if params["sph.cfl"] > 1.0:
         raise ValueError(f"sph.cfl must be <= 1, got {params['sph.cfl']}")
-    for key in ("sph.alpha", "sph.beta", "sph.conductivity"):
+    for key in ("sph.alpha", "sph.beta", "sph.conductivity", "sph.alpha_min"):
         if params[key] < 0:
             raise ValueError(f"{key} must be >= 0, got {params[key]}")
 
@@ -228,9 +232,11 @@ def sim_config(scene: Scene, params: Parameters, formulation: str):
     return SimConfig(formulation=formulation, kernel=sph["kernel"], gamma=params[scene.gamma_key],
                      eta=sph["eta"], cfl=sph["cfl"], acc_cfl=sph["acc_cfl"], alpha=sph["alpha"],
                      beta=sph["beta"], balsara=sph["balsara"] and scene.dim(params) > 1,
-                     h_tol=sph["h_tol"], h_max_iter=sph["h_max_iter"], fixed_h=sph["fixed_h"],
+                     h_tol=sph["h_tol"], h_max_iter=sph["h_max_iter"],
+                     h_iterate_all=sph["h_iterate_all"], fixed_h=sph["fixed_h"],
                      guard=sph["guard"], cell_fraction=sph["cell_fraction"],
-                     conductivity=sph["conductivity"])
+                     conductivity=sph["conductivity"], alpha_switch=sph["alpha_switch"],
+                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"])
 
 
 @dataclass

@@ -186,7 +186,11 @@ def field_bytes(obj) -> int:
 
     sizes = {ti.f64: 8, ti.f32: 4, ti.i64: 8, ti.i32: 4, ti.u64: 8, ti.u32: 4, ti.i8: 1, ti.u8: 1}
     total = 0
-    for value in vars(obj).values():
+    values = []
+    for name, value in vars(obj).items():
+        # tuples of fields the object owns (the grid's staging buffers; its carry_* are the store's)
+        values.extend(value if name.startswith("staging_") else [value])
+    for value in values:
         if not isinstance(value, Field):
             continue
         count = int(np.prod(value.shape)) if value.shape else 1
@@ -238,12 +242,14 @@ def run_worker(cfg: dict) -> dict:
 
     samples = {p: [] for p in PHASES + ("total", "cpu")}
     passes = []
+    sums = []
     block_medians = []
     for _ in range(cfg["repeats"]):
         block = []
         for _ in range(cfg["steps"]):
             before = dict(sim.stats.seconds)
             p0 = sim.stats.density_passes
+            s0 = sim.stats.density_sums
             t0 = time.perf_counter()
             c0 = time.process_time()
             sim.step()
@@ -255,6 +261,7 @@ def run_worker(cfg: dict) -> dict:
             samples["total"].append(wall)
             block.append(wall)
             passes.append(sim.stats.density_passes - p0)
+            sums.append((sim.stats.density_sums - s0) / sim.n)
         block_medians.append(statistics.median(block))
     t_timed = time.perf_counter()
 
@@ -268,6 +275,8 @@ def run_worker(cfg: dict) -> dict:
         "balsara": sim_config.balsara, "steps": cfg["steps"],
         "repeats": cfg["repeats"], "warmup": cfg["warmup"],
         "passes_per_step": statistics.mean(passes),
+        # particle sums per particle and step: later h passes sum only the particles whose H moved
+        "sums_per_step": statistics.mean(sums),
         "import_s": t_import - t_start, "init_s": t_init - t_import, "ic_s": t_ic - t_init,
         "construct_s": t_sim - t_ic, "initialise_s": t_initialise - t_sim,
         "warmup_s": t_warm - t_initialise, "timed_s": t_timed - t_warm,
@@ -312,9 +321,9 @@ def run_worker(cfg: dict) -> dict:
         out["candidates_per_pair"] = cand / max(hits, 1)
         dens_s = out["density_med_ms"] / 1e3
         force_s = out["force_med_ms"] / 1e3
-        out["density_Mpairs_per_s"] = hits * out["passes_per_step"] / dens_s / 1e6 if dens_s > 0 else math.nan
+        out["density_Mpairs_per_s"] = hits * out["sums_per_step"] / dens_s / 1e6 if dens_s > 0 else math.nan
         out["force_Mpairs_per_s"] = hits / force_s / 1e6 if force_s > 0 else math.nan
-        out["density_ns_per_pair"] = 1e9 * dens_s / (hits * out["passes_per_step"])
+        out["density_ns_per_pair"] = 1e9 * dens_s / (hits * out["sums_per_step"])
         out["force_ns_per_pair"] = 1e9 * force_s / hits
     return out
 
@@ -374,7 +383,7 @@ def fmt_size(n: int) -> str:
 
 def print_table(rows, out=sys.stdout) -> None:
     head = (f"{'config':<22} {'N':>8} {'thr':>3} {'prec':>4} {'nbr':>7} {'dens':>8} {'force':>8} "
-            f"{'integ':>6} {'step':>8} {'cpu':>8} {'IQR step':>15} {'min..max':>15} {'us/p-st':>7} {'pass':>4} "
+            f"{'integ':>6} {'step':>8} {'cpu':>8} {'IQR step':>15} {'min..max':>15} {'us/p-st':>7} {'pass':>4} {'sums':>4} "
             f"{'pair/p':>6} {'cand':>4} {'Mp/s d':>6} {'Mp/s f':>6} {'B/p fld':>7} {'B/p RSS':>7}")
     print(head, file=out)
     print("-" * len(head), file=out)
@@ -385,11 +394,12 @@ def print_table(rows, out=sys.stdout) -> None:
               f"{r['precision']:>4} {r['neighbours_med_ms']:7.1f} {r['density_med_ms']:8.1f} "
               f"{r['force_med_ms']:8.1f} {r['integrate_med_ms']:6.1f} {r['total_med_ms']:8.1f} {r['cpu_med_ms']:8.1f} "
               f"{r['total_q25_ms']:7.1f}-{r['total_q75_ms']:<7.1f} {r['total_min_ms']:7.1f}-{r['total_max_ms']:<7.1f} "
-              f"{r['us_per_particle_step']:7.2f} {r['passes_per_step']:4.2f} "
+              f"{r['us_per_particle_step']:7.2f} {r['passes_per_step']:4.2f} {r.get('sums_per_step', math.nan):4.2f} "
               f"{r.get('pairs_per_particle', math.nan):6.1f} {r.get('candidates_per_pair', math.nan):4.2f} "
               f"{r.get('density_Mpairs_per_s', math.nan):6.1f} {r.get('force_Mpairs_per_s', math.nan):6.1f} "
               f"{r['fields_bytes_per_particle']:7.0f} {r['rss_growth_bytes_per_particle']:7.0f}", file=out)
-    print("(times in ms per step: median over steps; cpu: process CPU time per step (all threads); IQR and min..max of the step samples; "
+    print("(pass: density passes per step; sums: particle sums per particle and step, the later h passes summing "
+          "only the particles whose H still moved; times in ms per step: median over steps; cpu: process CPU time per step (all threads); IQR and min..max of the step samples; "
           "pair/p: interacting pairs per particle per gather incl. self; cand: candidates examined per pair; "
           "Mp/s: million pair interactions per second, density (all h passes) and force; "
           "B/p fld: bytes/particle of Taichi fields (store + grid); B/p RSS: RSS growth / particle)", file=out)

@@ -131,3 +131,45 @@ def test_u_floor_guard_holds_u_at_the_floor():
     leapfrog.close(0.5)
     np.testing.assert_array_equal(store.u.to_numpy(), np.full(4, 1.5e-11))
     assert leapfrog.guard_counts() == {"kick_limit": 4, "u_floor": 4}
+
+
+def _partial_h_run(formulation, dim, per_side, iterate_all):
+    state = disordered_state(dim, per_side, seed=3, amplitude=0.3)
+    sim = Simulation(state, SimConfig(formulation=formulation, kernel="wendland_c2", alpha=1.0,
+                                      balsara=True, h_iterate_all=iterate_all))
+    for _ in range(3):
+        sim.step()
+    # the first half of a step (the closing kick would change u, hence the energy form's sums)
+    sim.integrator.kick_drift(sim.timestep(), 1)
+    sim._neighbours()
+    sim._density()
+    rho_iterated = sim.store.rho.to_numpy().copy()
+    residual, _, summed = sim._density_pass(1, 0, sim.config.h_tol)  # every particle, final H
+    return sim, rho_iterated, sim.store.rho.to_numpy(), residual, summed
+
+
+@pytest.mark.parametrize("formulation", ["energy", "standard"])
+def test_h_passes_after_the_first_sum_only_moving_particles(formulation):
+    """Later h passes re-sum only the particles whose H moved: far fewer sums than passes x N,
+    and the others' sums stay within a few h_tol of a full recomputation (the symmetrised
+    kernel's sums depend on the neighbours' H); summing all every pass is exact."""
+    sim, rho_it, rho_full, residual, _ = _partial_h_run(formulation, 2, 16, iterate_all=False)
+    sums_per_pass = sim.stats.density_sums / (sim.stats.density_passes * sim.n)
+    assert sim.stats.density_passes > 2 * (sim.stats.steps + 1)  # a state that needs iterating
+    assert sums_per_pass < 0.8  # measured 0.64
+    assert np.max(np.abs(rho_it / rho_full - 1)) < 1e-2  # measured 3.2e-3 (energy)
+    assert residual < 5 * sim.config.h_tol  # measured 2.1e-3
+    sim, rho_it, rho_full, residual, _ = _partial_h_run(formulation, 2, 16, iterate_all=True)
+    assert sim.stats.density_sums == sim.stats.density_passes * sim.n
+    np.testing.assert_allclose(rho_it, rho_full, rtol=1e-14)
+    assert residual < sim.config.h_tol
+
+
+def test_partial_h_passes_are_exact_for_gather_sums():
+    """With the grad-h formulations' own-support sums a particle's sums do not depend on its
+    neighbours' H, so re-summing only the moving particles loses nothing."""
+    sim, rho_it, rho_full, residual, _ = _partial_h_run("energy-gradh", 2, 16, iterate_all=False)
+    assert sim.stats.density_passes > 2 * (sim.stats.steps + 1)
+    assert sim.stats.density_sums < 0.98 * sim.stats.density_passes * sim.n  # measured 0.93
+    np.testing.assert_array_equal(rho_it, rho_full)
+    assert residual < sim.config.h_tol

@@ -12,6 +12,7 @@ _r = ti.field(ti.f64, _R)
 _w = ti.field(ti.f64, _R)
 _dwdr = ti.field(ti.f64, _R)
 _dwdh = ti.field(ti.f64, _R)
+_all = ti.Vector.field(3, ti.f64, _R)
 
 _evaluators = {}
 
@@ -28,6 +29,8 @@ def _evaluator(name, dim):
                 _w[i] = k.w(_r[i], H)
                 _dwdr[i] = k.dw_dr(_r[i], H)
                 _dwdh[i] = k.dw_dh(_r[i], H)
+                a, b, c = k.w_all(_r[i], H)
+                _all[i] = ti.Vector([a, b, c])
 
         _evaluators[key] = evaluate
     return _evaluators[key]
@@ -82,6 +85,20 @@ def test_taichi_and_numpy_kernels_agree(name):
     w, dwdr, _ = _eval(name, 2, r, H)
     np.testing.assert_allclose(w, k.w_numpy(r, H), rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(dwdr, k.dw_dr_numpy(r, H), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("name", KERNEL_NAMES)
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_fused_evaluation_matches_the_separate_functions(name, dim):
+    """w_all (used by the density pass) returns W, dW/dr, dW/dH as the three functions do."""
+    H = 0.8
+    r = np.linspace(0.0, 1.1 * H, _R)
+    w, dwdr, dwdh = _eval(name, dim, r, H)
+    fused = _all.to_numpy()
+    scale = np.abs(w).max() / H
+    for k, ref in enumerate((w, dwdr, dwdh)):
+        assert np.max(np.abs(fused[:, k] - ref)) < 1e-13 * scale
+    assert np.all(fused[r >= H] == 0.0)
 
 
 def test_unknown_kernel_is_rejected():

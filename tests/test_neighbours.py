@@ -80,6 +80,9 @@ CASES = [
     (2, 600, np.array([1.0, 0.7]), 0.03, 0.5),
     (3, 700, np.array([1.0, 0.8, 1.2]), 0.06, 1.0),
     (3, 700, np.array([1.0, 0.8, 1.2]), 0.06, 2.0),
+    # a thin box: search windows span the whole short axis (minimum image per pair there)
+    (2, 300, np.array([1.0, 0.25]), 0.03, 1.0),
+    (3, 1500, np.array([1.0, 1.0, 0.3]), 0.035, 1.0),
 ]
 _listers = {}
 

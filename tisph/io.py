@@ -221,6 +221,9 @@ FIELDS: Dict[str, FieldInfo] = {
     "VelocityDivergences": FieldInfo((0, 0, -1, 0, 0), 0.0, "Local velocity divergences of the particles"),
     "NeighbourCounts": FieldInfo(_NONE, 0.0, "Neighbours inside the kernel support (self included)",
                                  physical=True, convertible=False),
+    "ViscosityParameters": FieldInfo(_NONE, 0.0, "Artificial viscosity parameters alpha_i of the particles "
+                                     "(Morris & Monaghan 1997 time-dependent switch)",
+                                     physical=True, convertible=False),
 }
 
 _CORE_DATASETS = ("Coordinates", "Velocities", "Masses", "InternalEnergies", "SmoothingLengths", "ParticleIDs")
@@ -773,7 +776,7 @@ RESTART_FORMAT = 1
 # Simulation.restart_data() field -> snapshot dataset (SWIFT's names where SWIFT has one).
 RESTART_DATASETS = {"rho": "Densities", "P": "Pressures", "q": "InternalEnergyDensities",
                     "acc": "Accelerations", "udot": "InternalEnergyRates", "divv": "VelocityDivergences",
-                    "ngb": "NeighbourCounts"}
+                    "ngb": "NeighbourCounts", "alpha": "ViscosityParameters"}
 
 
 @functools.lru_cache(maxsize=1)

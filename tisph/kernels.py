@@ -60,7 +60,8 @@ def _shape_numpy(name: str, dim: int) -> Callable[[np.ndarray], tuple]:
 
 @dataclass(frozen=True)
 class SmoothingKernel:
-    """One kernel in one dimension: Taichi functions ``w``, ``dw_dr``, ``dw_dh`` of (r, H)."""
+    """One kernel in one dimension: Taichi functions ``w``, ``dw_dr``, ``dw_dh`` of (r, H), and
+    ``w_all`` returning the three together (for the density pass, which needs all of them)."""
 
     name: str
     dim: int
@@ -68,6 +69,7 @@ class SmoothingKernel:
     w: Callable
     dw_dr: Callable
     dw_dh: Callable
+    w_all: Callable
 
     def w_numpy(self, r, H):
         """W(r, H) evaluated in numpy (host-side reference)."""
@@ -177,6 +179,16 @@ def get_kernel(name: str, dim: int) -> SmoothingKernel:
         q = r * hinv
         return -sigma * hinv ** (d + 1) * (d * shape(q) + q * shape_prime(q))
 
-    kernel = SmoothingKernel(name, dim, sigma, w, dw_dr, dw_dh)
+    @ti.func
+    def w_all(r, H):
+        """(W, dW/dr, dW/dH) at once: one division and one shape evaluation each."""
+        hinv = 1.0 / H
+        q = r * hinv  # as in w, dw_dr, dw_dh: (1/H) r, so the results agree to the last bit
+        hd = sigma * hinv ** d
+        f = shape(q)
+        fp = shape_prime(q)
+        return hd * f, hd * hinv * fp, -hd * hinv * (d * f + q * fp)
+
+    kernel = SmoothingKernel(name, dim, sigma, w, dw_dr, dw_dh, w_all)
     _cache[key] = kernel
     return kernel

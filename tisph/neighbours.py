@@ -77,6 +77,10 @@ class NeighbourGrid:
         self.rebuilds = 0
         self.resize_interval = max(1, int(resize_interval))
         self.carry_vectors, self.carry_scalars, self.carry_ints = (tuple(c) for c in carry)
+        # one staging buffer per carried field: the reorder is then two parallel loops over all
+        # fields together (a parallel loop costs tens of microseconds to launch on the CPU)
+        self.staging_vectors = tuple(ti.Vector.field(f.n, f.dtype, f.shape) for f in self.carry_vectors)
+        self.staging_scalars = tuple(ti.field(f.dtype, f.shape) for f in self.carry_scalars + self.carry_ints)
 
     # -- choosing the cell width ----------------------------------------------------------
     @ti.kernel
@@ -220,9 +224,31 @@ class NeighbourGrid:
         nc = self.ncell[None][k]
         return (c % nc + nc) % nc
 
+    @ti.func
+    def wrap_near(self, k: ti.template(), c):
+        """(wrapped index, image offset) of an unwrapped cell index c in [-n_k, 2 n_k) along axis k.
+
+        The offset L_k (c - wrapped) / n_k puts a particle of the wrapped cell into cell c.  Search
+        windows always lie in that range (they are narrower than the box, or exactly [0, n_k)),
+        and comparisons are much cheaper here than the integer divisions of :meth:`wrap_cell`.
+        """
+        nc = self.ncell[None][k]
+        L = ti.static(self.box[k])
+        wrapped = c
+        shift = ti.cast(0.0, self.store.real)
+        if c < 0:
+            wrapped = c + nc
+            shift = -L
+        elif c >= nc:
+            wrapped = c - nc
+            shift = L
+        return wrapped, shift
+
     # -- build ------------------------------------------------------------------------------
     @ti.kernel
     def _assign_cells(self, n_cells: ti.i32):
+        # short loops over the cells run serially: cheaper than launching a parallel loop
+        ti.loop_config(serialize=True)
         for c in range(n_cells):
             self.cell_count[c] = 0
         for i in range(self.n):
@@ -240,6 +266,7 @@ class NeighbourGrid:
                 self.cell_start[0] = 0
             else:
                 self.cell_start[c] = self.cell_start[c - 1] + self.cell_count[c - 1]
+        ti.loop_config(serialize=True)
         for c in range(n_cells):
             self.cell_count[c] = 0
         ti.loop_config(serialize=True)
@@ -251,22 +278,19 @@ class NeighbourGrid:
 
     @ti.kernel
     def _permute(self):
-        st = self.store
-        for f in ti.static(self.carry_vectors):
-            for k in range(self.n):
-                st.scratch_vec[k] = f[self.order[k]]
-            for k in range(self.n):
-                f[k] = st.scratch_vec[k]
-        for f in ti.static(self.carry_scalars):
-            for k in range(self.n):
-                st.scratch[k] = f[self.order[k]]
-            for k in range(self.n):
-                f[k] = st.scratch[k]
-        for f in ti.static(self.carry_ints):
-            for k in range(self.n):
-                st.scratch_int[k] = f[self.order[k]]
-            for k in range(self.n):
-                f[k] = st.scratch_int[k]
+        vectors = ti.static(tuple(zip(self.carry_vectors, self.staging_vectors)))
+        scalars = ti.static(tuple(zip(self.carry_scalars + self.carry_ints, self.staging_scalars)))
+        for k in range(self.n):
+            src = self.order[k]
+            for f, buf in ti.static(vectors):
+                buf[k] = f[src]
+            for f, buf in ti.static(scalars):
+                buf[k] = f[src]
+        for k in range(self.n):
+            for f, buf in ti.static(vectors):
+                f[k] = buf[k]
+            for f, buf in ti.static(scalars):
+                f[k] = buf[k]
 
     def build(self) -> None:
         """Counting-sort the particles by cell and reorder the carried store fields.
@@ -283,10 +307,12 @@ class NeighbourGrid:
         self.update_reach()
 
     @ti.kernel
-    def _reach(self, n_cells: ti.i32, accept_h: ti.i32):
+    def _accept_h(self):
         for i in range(self.n):
-            if accept_h:
-                self.store.h[i] = self.store.scratch[i]
+            self.store.h[i] = self.store.scratch[i]
+
+    @ti.kernel
+    def _reach(self, n_cells: ti.i32):
         for c in range(n_cells):
             hm = 0.0
             for p in range(self.cell_start[c], self.cell_start[c + 1]):
@@ -343,7 +369,9 @@ class NeighbourGrid:
 
         With ``accept_h`` the proposed supports in ``store.scratch`` are first copied into ``h``.
         """
-        self._reach(self.n_cells, 1 if accept_h else 0)
+        if accept_h:
+            self._accept_h()
+        self._reach(self.n_cells)
 
     # -- the gather loop --------------------------------------------------------------------
     def make_gather(self, body, reduce):
@@ -358,12 +386,17 @@ class NeighbourGrid:
         track = self.track_candidates
 
         @ti.func
-        def visit_cell(i, xi, Hi, c, acc):
+        def visit_cell(i, xs, Hi, c, acc, exact_image):
+            """Fold the pairs of cell ``c``; ``xs`` is x_i minus the periodic shift of this cell's
+            image, so dx = xs - x_j directly, unless the window wraps a whole axis
+            (``exact_image`` 0: minimum image per pair)."""
             result = acc
             examined = 0
             hits = 0
             for j in range(grid.cell_start[c], grid.cell_start[c + 1]):
-                dx = grid.min_image(xi - store.x[j])
+                dx = xs - store.x[j]
+                if not exact_image:
+                    dx = grid.min_image(dx)
                 r2 = dx.dot(dx)
                 Hij = ti.max(Hi, store.h[j])
                 if ti.static(track):
@@ -385,44 +418,67 @@ class NeighbourGrid:
             home = grid.linear_index(grid.cell_coords(xi))
             R = ti.max(Hi, grid.cell_reach[home])
             lo, cnt = grid.search_window(xi, R)
+            full0 = cnt[0] == grid.ncell[None][0]
             if ti.static(dim == 1):
+                exact = not full0
                 for a in range(cnt[0]):
-                    g0 = grid.axis_gap(0, xi[0], lo[0] + a, cnt[0] == grid.ncell[None][0])
-                    c0 = grid.wrap_cell(0, lo[0] + a)
+                    g0 = grid.axis_gap(0, xi[0], lo[0] + a, full0)
+                    c0, s0 = grid.wrap_near(0, lo[0] + a)
                     lim = ti.max(Hi, grid.cell_hmax[c0])
                     if g0 < lim:
-                        acc = visit_cell(i, xi, Hi, c0, acc)
+                        xs = xi
+                        if exact:
+                            xs[0] -= s0
+                        acc = visit_cell(i, xs, Hi, c0, acc, exact)
             elif ti.static(dim == 2):
-                full0 = cnt[0] == grid.ncell[None][0]
                 full1 = cnt[1] == grid.ncell[None][1]
+                exact = not (full0 or full1)
                 for a in range(cnt[0]):
                     g0 = grid.axis_gap(0, xi[0], lo[0] + a, full0)
-                    c0 = grid.wrap_cell(0, lo[0] + a)
+                    c0, s0 = grid.wrap_near(0, lo[0] + a)
                     if g0 < R:
+                        xs0 = xi
+                        if exact:
+                            xs0[0] -= s0
                         for b in range(cnt[1]):
                             g1 = grid.axis_gap(1, xi[1], lo[1] + b, full1)
-                            c = c0 * grid.ncell[None][1] + grid.wrap_cell(1, lo[1] + b)
+                            c1, s1 = grid.wrap_near(1, lo[1] + b)
+                            c = c0 * grid.ncell[None][1] + c1
                             lim = ti.max(Hi, grid.cell_hmax[c])
                             if g0 * g0 + g1 * g1 < lim * lim:
-                                acc = visit_cell(i, xi, Hi, c, acc)
+                                xs = xs0
+                                if exact:
+                                    xs[1] -= s1
+                                acc = visit_cell(i, xs, Hi, c, acc, exact)
             else:
-                full0 = cnt[0] == grid.ncell[None][0]
                 full1 = cnt[1] == grid.ncell[None][1]
                 full2 = cnt[2] == grid.ncell[None][2]
+                exact = not (full0 or full1 or full2)
                 for a in range(cnt[0]):
                     g0 = grid.axis_gap(0, xi[0], lo[0] + a, full0)
-                    c0 = grid.wrap_cell(0, lo[0] + a)
+                    c0, s0 = grid.wrap_near(0, lo[0] + a)
                     if g0 < R:
+                        xs0 = xi
+                        if exact:
+                            xs0[0] -= s0
                         for b in range(cnt[1]):
                             g1 = grid.axis_gap(1, xi[1], lo[1] + b, full1)
-                            c01 = c0 * grid.ncell[None][1] + grid.wrap_cell(1, lo[1] + b)
+                            c1, s1 = grid.wrap_near(1, lo[1] + b)
+                            c01 = c0 * grid.ncell[None][1] + c1
                             if g0 * g0 + g1 * g1 < R * R:
+                                xs1 = xs0
+                                if exact:
+                                    xs1[1] -= s1
                                 for e in range(cnt[2]):
                                     g2 = grid.axis_gap(2, xi[2], lo[2] + e, full2)
-                                    c = c01 * grid.ncell[None][2] + grid.wrap_cell(2, lo[2] + e)
+                                    c2, s2 = grid.wrap_near(2, lo[2] + e)
+                                    c = c01 * grid.ncell[None][2] + c2
                                     lim = ti.max(Hi, grid.cell_hmax[c])
                                     if g0 * g0 + g1 * g1 + g2 * g2 < lim * lim:
-                                        acc = visit_cell(i, xi, Hi, c, acc)
+                                        xs = xs1
+                                        if exact:
+                                            xs[2] -= s2
+                                        acc = visit_cell(i, xs, Hi, c, acc, exact)
             return acc
 
         return gather

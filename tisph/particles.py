@@ -5,6 +5,7 @@ allocated only when the run needs them:
 
 * ``q`` (internal-energy density, PHYSICS.md eq. 11) only for the energy formulations;
 * ``curl`` and ``balsara`` only when the Balsara (1995) switch is on (2D/3D);
+* ``alpha`` (per-particle viscosity parameter) only with the Morris & Monaghan (1997) switch;
 * ``gradh`` (the grad-h correction factor) only for grad-h formulations.
 """
 
@@ -21,11 +22,11 @@ class ParticleStore:
 
     Always present: x, v (velocity at the last kick), vp (velocity predicted to the current
     time), acc, u (specific energy at the last kick), up (predicted), udot, m, h (support radius),
-    rho, P, divv, vsig, ids, and three scratch fields used for reordering and the h iteration.
+    rho, P, divv, vsig, cs (sound speed), ids, and a scratch field for the h iteration's proposals.
     """
 
     def __init__(self, n: int, dim: int, *, energy_density: bool = False, curl: bool = False,
-                 gradh: bool = False):
+                 gradh: bool = False, alpha: bool = False):
         if n <= 0:
             raise ValueError(f"a store needs at least one particle, got {n}")
         if dim not in (1, 2, 3):
@@ -47,16 +48,16 @@ class ParticleStore:
         self.P = ti.field(real, n)
         self.divv = ti.field(real, n)
         self.vsig = ti.field(real, n)
+        self.cs = ti.field(real, n)  # sound speed of the predicted u, set by the density pass
         self.ngb = ti.field(ti.i32, n)
         self.ids = ti.field(ti.i64, n)
-        self.scratch_vec = ti.Vector.field(dim, real, n)
         self.scratch = ti.field(real, n)
-        self.scratch_int = ti.field(ti.i64, n)
         self.has_q, self.has_curl, self.has_gradh = energy_density, curl, gradh
         self.q = ti.field(real, n) if energy_density else None
         self.curl = ti.field(real, n) if curl else None
         self.balsara = ti.field(real, n) if curl else None
         self.gradh = ti.field(real, n) if gradh else None
+        self.alpha = ti.field(real, n) if alpha else None
         self._vec_type = vec
 
     # -- host transfer ------------------------------------------------------------------
@@ -92,7 +93,7 @@ class ParticleStore:
     def bytes_per_particle(self) -> float:
         """Bytes of particle data per particle (fields only; the neighbour grid is separate)."""
         size = 8 if self.real == ti.f64 else 4
-        vec_fields = 5  # x, v, vp, acc, scratch_vec
-        scalar_fields = 10 + sum(f is not None for f in (self.q, self.curl, self.balsara, self.gradh))
+        vec_fields = 4  # x, v, vp, acc
+        scalar_fields = 11 + sum(f is not None for f in (self.q, self.curl, self.balsara, self.gradh, self.alpha))
         scalars = vec_fields * self.dim + scalar_fields
-        return scalars * size + 4 + 8 + 8  # ngb (i32), ids and scratch_int (i64)
+        return scalars * size + 4 + 8  # ngb (i32), ids (i64)

@@ -5,7 +5,8 @@ This is the only module whose kernels loop over particle pairs.  Two driver loop
 
 * density pass: y_i = sum_j omega_j Wbar_ij, iterated with Newton updates of H_i until
   max_i |H_new / H - 1| < ``h_tol`` (the smoothing length consistent with the formulation's
-  volume element, PHYSICS.md section 5);
+  volume element, PHYSICS.md section 5); passes after the first sum only the particles whose
+  H is still moving (``h_iterate_all`` sums all of them every pass);
 * force pass: the formulation's pair term, artificial viscosity, the Price (2008) artificial
   conductivity when ``conductivity`` > 0 (tisph.conductivity), and the signal velocity.
 """
@@ -32,6 +33,11 @@ from .viscosity import MonaghanViscosity
 
 log = logging.getLogger(__name__)
 
+_PARTIAL_H_PASSES = 4
+"""Density passes per step after which every particle is summed again.  The symmetrised kernel
+couples neighbours' H, so where many particles are far from convergence (a strong blast) the
+frozen, converged particles can stall the others just above h_tol; full passes then take over."""
+
 
 @dataclass
 class SimConfig:
@@ -48,6 +54,7 @@ class SimConfig:
     balsara: bool = False
     h_tol: float = 1e-3
     h_max_iter: int = 30
+    h_iterate_all: bool = False  # every h pass sums all particles, not only those whose H moved
     fixed_h: bool = False
     u_floor: float = -1.0  # < 0: 1e-10 of the smallest initial u
     guard: bool = True
@@ -55,6 +62,9 @@ class SimConfig:
     dt_collapse: float = 1e-6  # stop when dt < dt_collapse x the first step's dt
     h_fail_steps: int = 10  # stop after this many consecutive steps with unconverged h
     conductivity: float = 0.0  # Price (2008) artificial conductivity alpha_u; 0 = off
+    alpha_switch: bool = False  # Morris & Monaghan (1997) alpha_i in [alpha_min, alpha]
+    alpha_min: float = 0.1
+    alpha_decay: float = 0.1  # sigma of the switch's decay time h / (sigma c)
 
     def validate(self) -> None:
         formulation_class(self.formulation)
@@ -67,6 +77,9 @@ class SimConfig:
             (self.alpha >= 0.0, f"alpha must be >= 0, got {self.alpha}"),
             (self.beta >= 0.0, f"beta must be >= 0, got {self.beta}"),
             (self.conductivity >= 0.0, f"conductivity must be >= 0, got {self.conductivity}"),
+            (0.0 <= self.alpha_min <= self.alpha or not self.alpha_switch,
+             f"alpha_min must be in [0, alpha = {self.alpha}], got {self.alpha_min}"),
+            (self.alpha_decay > 0.0, f"alpha_decay must be > 0, got {self.alpha_decay}"),
             (self.h_tol > 0.0, f"h_tol must be > 0, got {self.h_tol}"),
             (self.h_max_iter >= 1, f"h_max_iter must be >= 1, got {self.h_max_iter}"),
             (self.cell_fraction > 0.0, f"cell_fraction must be > 0, got {self.cell_fraction}"),
@@ -80,6 +93,7 @@ class SimConfig:
 class RunStats:
     steps: int = 0
     density_passes: int = 0
+    density_sums: int = 0  # particles summed over all density passes (later passes sum only some)
     h_unconverged_steps: int = 0
     min_dt: float = math.inf
     guards: dict = field(default_factory=lambda: {g: 0 for g in GUARD_NAMES})
@@ -104,13 +118,16 @@ class Simulation:
         curl = config.balsara and config.alpha > 0.0
         if curl and self.dim == 1:
             raise ValueError("the Balsara switch applies in 2D and 3D only")
+        switch = config.alpha_switch and config.alpha > 0.0
         self.store = ParticleStore(self.n, self.dim, energy_density=form_cls.uses_energy_density,
-                                   curl=curl, gradh=form_cls.uses_gradh)
+                                   curl=curl, gradh=form_cls.uses_gradh, alpha=switch)
         self.kernel = get_kernel(config.kernel, self.dim)
         self.form = form_cls(self.store, self.kernel, config.gamma, config.eta, curl,
                              fixed_h=config.fixed_h)
         self.viscous = config.alpha > 0.0
-        self.visc = MonaghanViscosity(self.store, config.alpha, config.beta, curl) if self.viscous else None
+        self.visc = MonaghanViscosity(self.store, config.alpha, config.beta, curl,
+                                      alpha_min=config.alpha_min if switch else None,
+                                      decay=config.alpha_decay) if self.viscous else None
         self.cond = PriceConductivity(self.store, config.conductivity) if config.conductivity > 0 else None
         u_floor = config.u_floor if config.u_floor >= 0 else 1e-10 * float(np.min(state.u))
         self.integrator = Leapfrog(self.store, cfl=config.cfl, acc_cfl=config.acc_cfl,
@@ -119,6 +136,7 @@ class Simulation:
         self.grid = NeighbourGrid(st, self.box, cell_fraction=config.cell_fraction,
                                   track_candidates=track_candidates,
                                   carry=((st.x, st.v, st.vp), (st.u, st.up, st.m, st.h), (st.ids,)))
+        self._h_active = ti.field(ti.i8, self.n)  # H still moving in the current h iteration
         self._dt_next = math.nan
         self._dt_first = None
         self._h_fail_run = 0
@@ -129,6 +147,8 @@ class Simulation:
         self._initialised = False
         self._check_state(state)
         self.store.load(state)
+        if self.visc is not None:
+            self.visc.reset()
         self.initial_totals = None
 
     # -- input checks -----------------------------------------------------------------------
@@ -170,9 +190,9 @@ class Simulation:
                 fij = form.force_pair(i, j, dx, r, grad)
                 for k in ti.static(range(d + 1)):
                     out[k] = fij[k]
-                c_i = form.sound_speed(i)
-                c_j = form.sound_speed(j)
-                w = (st.vp[i] - st.vp[j]).dot(dx) / r
+                c_i = st.cs[i]
+                c_j = st.cs[j]
+                w = (st.vp[i] - st.vp[j]).dot(dx) * (1.0 / r)
                 w_neg = ti.min(w, 0.0)
                 out[d + 1] = c_i + c_j - ti.static(beta) * w_neg
                 if ti.static(viscous):
@@ -188,18 +208,26 @@ class Simulation:
         self._force_gather = self.grid.make_gather(force_body, force_reduce)
 
     @ti.kernel
-    def _density_pass(self, update_h: ti.i32) -> ti.types.vector(2, ti.f64):
-        """One gather of the density sums; returns (max |H_new/H - 1|, max H).
+    def _density_pass(self, update_h: ti.i32, only_active: ti.i32, h_tol: ti.f64) -> ti.types.vector(3, ti.f64):
+        """One gather of the density sums; returns (max |H_new/H - 1|, max H, particles summed).
 
-        With ``update_h`` the Newton proposal for H goes to ``store.scratch`` (accepted by the
-        caller, so every particle of this pass sees the same H_j).
+        With ``update_h`` each particle proposes a new H (Newton step); a particle whose proposal
+        differs from H by ``h_tol`` or more is marked active and its proposal goes to
+        ``store.scratch``, the others keep H there (the caller accepts scratch as H, so every
+        particle of this pass sees the same H_j).  With ``only_active`` just the active particles
+        are summed again.
         """
         st = self.store
         form = self.form
         width = ti.static(form.density_width)
         residual = 0.0
         hmax = 0.0
+        summed = 0
         for i in range(self.n):
+            ti.atomic_max(hmax, ti.cast(st.h[i], ti.f64))
+            if only_active and self._h_active[i] == 0:
+                continue
+            summed += 1
             tot = self._density_gather(i, ti.Vector([0.0] * width))
             y = tot[0]
             form.finish_density(i, tot)
@@ -208,15 +236,21 @@ class Simulation:
                 st.curl[i] = ti.abs(tot[3]) / y
             elif ti.static(form.ncurl == 3):
                 st.curl[i] = ti.sqrt(tot[3] ** 2 + tot[4] ** 2 + tot[5] ** 2) / y
+            c_i = form.sound_speed(i)
+            st.cs[i] = c_i
             if ti.static(st.has_curl):
-                st.balsara[i] = self.visc.balsara_factor(i, form.sound_speed(i))
+                st.balsara[i] = self.visc.balsara_factor(i, c_i)
             st.ngb[i] = ti.cast(tot[width - 1], ti.i32)
-            ti.atomic_max(hmax, ti.cast(st.h[i], ti.f64))
             if update_h:
                 Hnew = form.newton_support(i, y, tot[1])
-                st.scratch[i] = Hnew
-                ti.atomic_max(residual, ti.cast(ti.abs(Hnew / st.h[i] - 1.0), ti.f64))
-        return ti.Vector([residual, hmax])
+                change = ti.cast(ti.abs(Hnew / st.h[i] - 1.0), ti.f64)
+                st.scratch[i] = st.h[i]
+                self._h_active[i] = ti.cast(0, ti.i8)
+                if change >= h_tol:
+                    st.scratch[i] = Hnew
+                    self._h_active[i] = ti.cast(1, ti.i8)
+                ti.atomic_max(residual, change)
+        return ti.Vector([residual, hmax, ti.cast(summed, ti.f64)])
 
     @ti.kernel
     def _force_pass(self):
@@ -229,7 +263,7 @@ class Simulation:
                 a[k] = tot[k]
             st.acc[i] = a
             st.udot[i] = tot[d]
-            st.vsig[i] = ti.max(tot[d + 1], 2.0 * self.form.sound_speed(i))
+            st.vsig[i] = ti.max(tot[d + 1], 2.0 * st.cs[i])
 
     # -- passes -----------------------------------------------------------------------------
     def _neighbours(self) -> None:
@@ -241,13 +275,20 @@ class Simulation:
         t0 = _time.perf_counter()
         cfg = self.config
         if cfg.fixed_h:
-            _, hmax = self._density_pass(0)
+            _, hmax, summed = self._density_pass(0, 0, cfg.h_tol)
             self.stats.density_passes += 1
+            self.stats.density_sums += int(summed)
         else:
             converged = False
-            for _ in range(cfg.h_max_iter):
-                residual, hmax = self._density_pass(1)
+            for it in range(cfg.h_max_iter):
+                # passes 2 to _PARTIAL_H_PASSES sum only the particles whose H moved.  With the
+                # gather (grad-h) sums that is exact; with the symmetrised kernel the others keep
+                # sums over their neighbours' previous H_j (a few 1e-3 of rho at h_tol 1e-3 on a
+                # strongly disordered state, tests/test_engine.py; h_iterate_all avoids it)
+                partial = 1 if 0 < it < _PARTIAL_H_PASSES and not cfg.h_iterate_all else 0
+                residual, hmax, summed = self._density_pass(1, partial, cfg.h_tol)
                 self.stats.density_passes += 1
+                self.stats.density_sums += int(summed)
                 if residual < cfg.h_tol:
                     converged = True
                     break
@@ -265,7 +306,9 @@ class Simulation:
                     raise InstabilityError(
                         f"unstable at step {self.stats.steps}, t = {self.time:.6g}: smoothing lengths "
                         f"did not converge in {self._h_fail_run} consecutive steps (residual {residual:.2e})")
-                _, hmax = self._density_pass(0)
+                _, hmax, summed = self._density_pass(0, 0, cfg.h_tol)
+                self.stats.density_passes += 1
+                self.stats.density_sums += int(summed)
         if hmax >= 0.5 * min(self.box):
             raise GridError(f"a support radius ({hmax:.4g}) reaches half the periodic box "
                             f"({min(self.box):.4g}) at t = {self.time:.6g}: too few particles for this kernel and eta")
@@ -324,6 +367,9 @@ class Simulation:
         self.stats.seconds["integrate"] += _time.perf_counter() - t0
         self._neighbours()
         self._density()
+        if self.visc is not None:
+            # backward Euler over the step with this density pass's div v and c (new time level)
+            self.visc.evolve(dt)
         self._forces()
         t0 = _time.perf_counter()
         self.time += dt
@@ -351,7 +397,8 @@ class Simulation:
 
     # -- restart ------------------------------------------------------------------------------
     def _restart_field_names(self) -> tuple:
-        return ("acc", "udot", "divv", "rho", "P", "ngb") + (("q",) if self.store.has_q else ())
+        return (("acc", "udot", "divv", "rho", "P", "ngb") + (("q",) if self.store.has_q else ())
+                + (("alpha",) if self.store.alpha is not None else ()))
 
     def restart_data(self) -> tuple:
         """(fields, scalars): what the next step needs beyond :meth:`store_state`, in store order.
@@ -374,6 +421,7 @@ class Simulation:
             "u_floor": self.integrator.u_floor,
             "grid": self.grid.schedule_state(),
             "stats": {"steps": self.stats.steps, "density_passes": self.stats.density_passes,
+                      "density_sums": self.stats.density_sums,
                       "h_unconverged_steps": self.stats.h_unconverged_steps, "min_dt": self.stats.min_dt,
                       "guards": dict(self.stats.guards), "guard_first": dict(self.stats.guard_first)},
             "initial_totals": None if t0 is None else {
@@ -414,6 +462,7 @@ class Simulation:
         stats = scalars["stats"]
         self.stats.steps = int(stats["steps"])
         self.stats.density_passes = int(stats["density_passes"])
+        self.stats.density_sums = int(stats.get("density_sums", 0))
         self.stats.h_unconverged_steps = int(stats["h_unconverged_steps"])
         self.stats.min_dt = float(stats["min_dt"])
         self.stats.guards = {g: int(stats["guards"].get(g, 0)) for g in GUARD_NAMES}

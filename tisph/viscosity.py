@@ -1,4 +1,5 @@
-"""Artificial viscosity: Monaghan (1997) signal-velocity form with an optional Balsara (1995) switch.
+"""Artificial viscosity: Monaghan (1997) signal-velocity form with an optional Balsara (1995) switch
+and an optional Morris & Monaghan (1997) time-dependent viscosity parameter per particle.
 
 PHYSICS.md section 5, the same for every formulation (rho from eq. 1 or eq. 17):
 
@@ -8,10 +9,19 @@ PHYSICS.md section 5, the same for every formulation (rho from eq. 1 or eq. 17):
     dv_i/dt += - sum_j m_j Pi_ij grad_i Wbar_ij
     du_i/dt += 1/2 sum_j m_j Pi_ij v_ij . grad_i Wbar_ij
 
-alpha_ij = alpha (f_i + f_j) / 2 with the Balsara factor
-f_i = |div v|_i / (|div v|_i + |curl v|_i + 1e-4 c_i / h_i) (h_i = H_i / 2), else alpha_ij = alpha.
+alpha_ij = A_ij (f_i + f_j) / 2 with the Balsara factor
+f_i = |div v|_i / (|div v|_i + |curl v|_i + 1e-4 c_i / h_i) (h_i = H_i / 2), else alpha_ij = A_ij.
+A_ij = alpha (constant) or, with the time-dependent switch, (alpha_i + alpha_j) / 2 where each
+particle's alpha_i follows (Morris & Monaghan 1997, J. Comput. Phys. 136, 41, sec. 3; the
+(alpha_max - alpha_i) factor of the source keeps alpha_i <= alpha_max, Rosswog et al. 2000,
+A&A 360, 171, sec. 2.3)
+
+    d alpha_i / dt = -(alpha_i - alpha_min) / tau_i + (alpha_max - alpha_i) max(-div v_i, 0),
+    tau_i = h_i / (sigma c_i),
+
+with alpha_max the scene's ``alpha``: alpha_i rises within a few steps of entering a shock and
+decays to alpha_min over a few h / c elsewhere, so shear flows (KH) see little viscosity.
 """
-from __future__ import annotations
 
 import taichi as ti
 
@@ -20,9 +30,11 @@ from .particles import ParticleStore
 
 @ti.data_oriented
 class MonaghanViscosity:
-    """Signal-velocity viscosity; ``balsara`` compiles the switch in (2D/3D only)."""
+    """Signal-velocity viscosity; ``balsara`` compiles the shear switch in (2D/3D only), and
+    ``alpha_min`` (not None) the Morris & Monaghan time-dependent alpha_i (in ``store.alpha``)."""
 
-    def __init__(self, store: ParticleStore, alpha: float, beta: float, balsara: bool):
+    def __init__(self, store: ParticleStore, alpha: float, beta: float, balsara: bool,
+                 alpha_min=None, decay: float = 0.1):
         if alpha < 0 or beta < 0:
             raise ValueError(f"viscosity alpha and beta must be >= 0, got alpha={alpha}, beta={beta}")
         if balsara and store.dim == 1:
@@ -32,6 +44,16 @@ class MonaghanViscosity:
         self.beta = float(beta)
         self.balsara = bool(balsara)
         self.dim = store.dim
+        self.switch = alpha_min is not None
+        if self.switch:
+            if not 0.0 <= alpha_min <= alpha:
+                raise ValueError(f"alpha_min must be in [0, alpha = {alpha}], got {alpha_min}")
+            if not decay > 0.0:
+                raise ValueError(f"the switch's decay constant sigma must be > 0, got {decay}")
+            if store.alpha is None:
+                raise ValueError("the time-dependent switch needs a store with an alpha field")
+        self.alpha_min = float(alpha_min) if self.switch else self.alpha
+        self.decay = float(decay)
 
     @ti.func
     def balsara_factor(self, i, c_i):
@@ -44,8 +66,10 @@ class MonaghanViscosity:
         """[acc (d), du/dt] of particle i from j; ``w`` = v_ij . x_ij / r, already known negative."""
         st = self.store
         alpha = ti.cast(self.alpha, self.store.real)
+        if ti.static(self.switch):
+            alpha = 0.5 * (st.alpha[i] + st.alpha[j])
         if ti.static(self.balsara):
-            alpha = self.alpha * 0.5 * (st.balsara[i] + st.balsara[j])
+            alpha *= 0.5 * (st.balsara[i] + st.balsara[j])
         vsig = c_i + c_j - ti.static(self.beta) * w
         pi_ij = -alpha * vsig * w / (st.rho[i] + st.rho[j])
         out = ti.Vector([0.0] * (self.dim + 1))
@@ -54,3 +78,30 @@ class MonaghanViscosity:
             out[k] = a[k]
         out[self.dim] = 0.5 * st.m[j] * pi_ij * (st.vp[i] - st.vp[j]).dot(grad)
         return out
+
+    @ti.kernel
+    def _evolve(self, dt: ti.f64):
+        st = self.store
+        a_min = ti.static(self.alpha_min)
+        a_max = ti.static(self.alpha)
+        for i in range(st.n):
+            rate = ti.static(self.decay) * st.cs[i] / (0.5 * st.h[i])
+            source = ti.max(-st.divv[i], 0.0)
+            # backward Euler: unconditionally stable, keeps alpha_i in [alpha_min, alpha_max]
+            st.alpha[i] = (st.alpha[i] + dt * (rate * a_min + source * a_max)) / (1.0 + dt * (rate + source))
+
+    def evolve(self, dt: float) -> None:
+        """Advance every alpha_i over dt with the div v and c of the density pass just done
+        (backward Euler: the source and decay at the end of the step)."""
+        if self.switch:
+            self._evolve(dt)
+
+    @ti.kernel
+    def _fill(self, value: ti.f64):
+        for i in range(self.store.n):
+            self.store.alpha[i] = value
+
+    def reset(self) -> None:
+        """Start every alpha_i at alpha_min (smooth flow; shocks raise it within a few steps)."""
+        if self.switch:
+            self._fill(self.alpha_min)

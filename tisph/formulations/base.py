@@ -50,7 +50,7 @@ class SymmetrisedFormulation:
         g = ti.Vector([0.0] * self.dim)
         if r > 0.0:
             s = 0.5 * (self.kernel.dw_dr(r, self.store.h[i]) + self.kernel.dw_dr(r, self.store.h[j]))
-            g = s / r * dx
+            g = (s * (1.0 / r)) * dx
         return g
 
     @ti.func
@@ -73,14 +73,17 @@ class SymmetrisedFormulation:
         Hi = st.h[i]
         Hj = st.h[j]
         wj = self.volume_weight(j)
+        w_i, dwdr_i, dwdh_i = self.kernel.w_all(r, Hi)
+        w_j, dwdr_j, dwdh_j = self.kernel.w_all(r, Hj)
         out = ti.Vector([0.0] * self.density_width)
-        out[0] = wj * 0.5 * (self.kernel.w(r, Hi) + self.kernel.w(r, Hj))
+        out[0] = wj * 0.5 * (w_i + w_j)
         # d y_i / d H_i assuming the neighbours' supports scale with H_i (a collective Newton
         # step: with the symmetrised kernel half of y_i depends on H_j, and ignoring that halves
         # the convergence rate)
-        out[1] = wj * 0.5 * (self.kernel.dw_dh(r, Hi) + self.kernel.dw_dh(r, Hj) * Hj / Hi)
+        out[1] = wj * 0.5 * (dwdh_i + dwdh_j * (Hj * (1.0 / Hi)))
         if r > 0.0:
-            out = self.velocity_sums(out, wj, st.vp[i] - st.vp[j], self.mean_gradient(i, j, dx, r))
+            g = (0.5 * (dwdr_i + dwdr_j) * (1.0 / r)) * dx
+            out = self.velocity_sums(out, wj, st.vp[i] - st.vp[j], g)
         if r < Hi:
             out[self.density_width - 1] = 1.0
         return out
@@ -161,12 +164,11 @@ class GatherFormulation(SymmetrisedFormulation):
         out = ti.Vector([0.0] * self.density_width)
         if r < Hi:
             wj = self.volume_weight(j)
-            w = self.kernel.w(r, Hi)
-            dwdh = self.kernel.dw_dh(r, Hi)
+            w, dwdr, dwdh = self.kernel.w_all(r, Hi)
             out[0] = wj * w
             out[1] = wj * dwdh
             if r > 0.0:
-                out = self.velocity_sums(out, wj, st.vp[i] - st.vp[j], self.own_gradient(dx, r, Hi))
+                out = self.velocity_sums(out, wj, st.vp[i] - st.vp[j], (dwdr / r) * dx)
             if ti.static(self.n_extra > 0):
                 e = self.extra_pair(i, j, w, dwdh)
                 for k in ti.static(range(self.n_extra)):

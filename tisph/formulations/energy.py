@@ -43,9 +43,11 @@ class EnergySPH(SymmetrisedFormulation):
         gm1 = ti.static(self.gamma - 1.0)
         ui = st.up[i]
         uj = st.up[j]
+        inv_qj = 1.0 / st.q[j]
+        muj = gm1 * ui * st.m[j] * uj
         out = ti.Vector([0.0] * (self.dim + 1))
-        a = -gm1 * ui * uj * (1.0 / st.q[i] + 1.0 / st.q[j]) * st.m[j] * grad
+        a = -muj * (1.0 / st.q[i] + inv_qj) * grad
         for k in ti.static(range(self.dim)):
             out[k] = a[k]
-        out[self.dim] = gm1 * ui * st.m[j] * uj / st.q[j] * (st.vp[i] - st.vp[j]).dot(grad)
+        out[self.dim] = muj * inv_qj * (st.vp[i] - st.vp[j]).dot(grad)
         return out

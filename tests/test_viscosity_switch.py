@@ -1,0 +1,102 @@
+"""Morris & Monaghan (1997) time-dependent viscosity: exact decay, shock response, Sod error,
+restart and bad values."""
+import numpy as np
+import pytest
+
+from tisph import io
+from tisph.apps import sod
+from tisph.apps._cli import main
+from tisph.simulation import SimConfig, Simulation
+
+from test_engine import lattice_state
+from test_restart import STATE_FIELDS, moving_square
+from test_tube_scenes import run_scene
+
+
+def test_alpha_decays_to_alpha_min_as_the_backward_euler_update_says():
+    """On a lattice at rest (div v = 0) each step multiplies alpha - alpha_min by
+    1 / (1 + dt sigma c / h), h = H / 2."""
+    state = lattice_state(2, 12, u=1.5)
+    config = SimConfig(formulation="energy", kernel="wendland_c2", alpha=1.5, balsara=True,
+                       alpha_switch=True, alpha_min=0.05, alpha_decay=0.2)
+    sim = Simulation(state, config)
+    sim.initialise()
+    np.testing.assert_array_equal(sim.store.alpha.to_numpy(), np.full(sim.n, 0.05))
+    sim.store.alpha.from_numpy(np.full(sim.n, 1.5))
+    dt = 0.5 * sim.timestep()
+    for _ in range(30):
+        sim.step(dt)
+    H = sim.store.h.to_numpy()  # the solved support (uniform on the lattice, ~ the initial one)
+    np.testing.assert_allclose(H, H[0], rtol=1e-12)
+    assert H[0] == pytest.approx(state.h[0], rel=0.05)
+    c = np.sqrt(config.gamma * (config.gamma - 1.0) * 1.5)
+    rate = 0.2 * c / (0.5 * H[0])
+    expected = 0.05 + (1.5 - 0.05) / (1.0 + dt * rate) ** 30
+    alpha = sim.store.alpha.to_numpy()
+    assert 0.1 < expected - 0.05 < 1.0  # decayed part of the way: the test sees the rate
+    np.testing.assert_allclose(alpha, expected, rtol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def sod_pairs():
+    """Sod at n = 400 with constant alpha = 1 and with the switch (alpha_max = 1)."""
+    out = {}
+    for formulation in ("standard", "energy"):
+        const, _ = run_scene(sod, formulation, **{"run.n": 400})
+        switched, sim = run_scene(sod, formulation, **{"run.n": 400, "sph.alpha_switch": True})
+        out[formulation] = const, switched, sim
+    return out
+
+
+@pytest.mark.parametrize("formulation", ["standard", "energy"])
+def test_switch_rises_in_the_shock_and_stays_low_elsewhere(sod_pairs, formulation):
+    _, _, sim = sod_pairs[formulation]
+    a = sim.store.arrays(("x", "alpha"))
+    x, alpha = a["x"].ravel(), a["alpha"]
+    assert alpha.max() > 0.5  # measured 0.60
+    quiet = (x > 0.3) & (x < 0.7)  # undisturbed left state between the two interfaces' waves
+    assert quiet.sum() > 50
+    assert alpha[quiet].max() < 0.1 + 1e-3
+
+
+@pytest.mark.parametrize("formulation", ["standard", "energy"])
+def test_switch_lowers_the_sod_error(sod_pairs, formulation):
+    """Measured at n = 400: L1(rho) 6.22e-3 -> 5.83e-3 (standard), 6.94e-3 -> 6.43e-3 (energy)."""
+    const, switched, _ = sod_pairs[formulation]
+    assert switched["L1_rho"] < 0.97 * const["L1_rho"]
+    assert switched["L1_P"] < const["L1_P"]
+
+
+def test_restart_with_the_switch_is_bitwise(tmp_path):
+    config = SimConfig(formulation="energy", kernel="wendland_c2", balsara=True, alpha=1.0,
+                       alpha_switch=True)
+    a = Simulation(moving_square(), config)
+    for _ in range(9):
+        a.step()
+    snapshot = io.load(io.write_simulation_snapshot(tmp_path / "snapshot_0001.hdf5", a,
+                                                    parameters={"Scene:name": "square"}))
+    assert "ViscosityParameters" in snapshot.derived
+    for _ in range(12):
+        a.step()
+    b = io.simulation_from_snapshot(snapshot)
+    for _ in range(12):
+        b.step()
+    sa, sb = a.store_state(), b.store_state()
+    for name in STATE_FIELDS:
+        assert np.array_equal(getattr(sa, name), getattr(sb, name)), name
+    assert np.array_equal(a.store.alpha.to_numpy(), b.store.alpha.to_numpy())
+    assert a.store.alpha.to_numpy().min() < 0.2  # the switch is doing something here
+
+
+def test_bad_switch_values_are_one_line_errors(tmp_path, capsys):
+    code = main(sod.SCENE, ["--n", "40", "--out", str(tmp_path / "a"), "--set", "sph.alpha_switch=true",
+                            "--set", "sph.alpha_min=2"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "alpha_min must be in [0, alpha = 1.0], got 2.0" in err
+    assert not (tmp_path / "a").exists()
+    code = main(sod.SCENE, ["--n", "40", "--out", str(tmp_path / "b"), "--set", "sph.alpha_decay=-1"])
+    assert code == 2
+    assert "sph.alpha_decay must be > 0, got -1" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="alpha_min must be in"):
+        SimConfig(alpha=0.5, alpha_switch=True, alpha_min=0.8).validate()

@@ -359,6 +359,8 @@ def run_summary(ctx: RunContext, run: Run, wall: float) -> dict:
         "microseconds_per_particle_step": per,
         "step_seconds": run.step_seconds,
         "density_passes_per_step": sim.stats.density_passes / max(steps + 1, 1),
+        # particle sums per particle and step (the later h passes re-sum only moving particles)
+        "density_sums_per_step": sim.stats.density_sums / (sim.n * max(steps + 1, 1)),
         "min_dt": sim.stats.min_dt if steps else None,
         "guards": sim.stats.guards,
         "guard_first": sim.stats.guard_first,

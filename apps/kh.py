@@ -27,10 +27,13 @@ on it, a colour bar at the right; ``--compare`` runs standard and energy SPH fro
 initial state and shows them side by side.
 
 Numerics chosen for this scene (PHYSICS.md section 6: KH is unforgiving of particle noise):
-Wendland C4 kernel at eta = 1.74 (H = 2 eta V^(1/2), mean neighbour number 4 pi eta^2 = 38), the
-Balsara switch with alpha = 0.8, the hexagonal-row lattice of :mod:`tisph.ics.kh`.  The cubic
-spline at about 18 neighbours gives velocity noise that swamps the 0.01 seed: at n = 64 it
-reaches M(1.5) = 0.011 (standard) and 0.009 (energy), Wendland C4 0.078 and 0.081 (README).
+Wendland C4 kernel at eta = 2.0 (H = 2 eta V^(1/2), mean neighbour number 4 pi eta^2 = 50), the
+Morris & Monaghan (1997) viscosity switch (alpha_i between 0.1 and 0.8) times the Balsara switch,
+the hexagonal-row lattice of :mod:`tisph.ics.kh`.  Measured M(1.5) at n = 48 (3 924 particles,
+energy form): 0.078 with eta 1.74 and a constant alpha = 0.8 (with Balsara), 0.089 with the time
+-dependent switch, 0.106 / 0.110 / 0.117 with the switch at eta 1.9 / 2.0 / 2.2; eta 1.5-1.6
+(28-32 neighbours) falls to 0.04-0.05.  The cubic spline at about 18 neighbours gives velocity
+noise that swamps the 0.01 seed (M(1.5) = 0.011 standard, 0.009 energy at n = 64).
 """
 from __future__ import annotations
 
@@ -323,7 +326,8 @@ SCENE = Scene(
     dim=lambda params: 2,
     defaults={
         "run.n": 64, "run.t_end": 2.0, "run.output_dt": 0.025, "run.fps": 20,
-        "sph.kernel": "wendland_c4", "sph.eta": 1.74, "sph.alpha": 0.8, "sph.balsara": True,
+        "sph.kernel": "wendland_c4", "sph.eta": 2.0, "sph.alpha": 0.8, "sph.balsara": True,
+        "sph.alpha_switch": True, "sph.alpha_min": 0.1,
         "kh.variant": "mcnally", "kh.lattice": "hexagonal", "kh.gamma": 5.0 / 3.0,
         "kh.pressure": 2.5, "kh.rho1": 1.0, "kh.rho2": 2.0, "kh.v1": 0.5, "kh.v2": -0.5,
         "kh.smoothing": 0.025, "kh.amplitude": 0.01, "kh.sharp_seed_width": 0.05,

@@ -8,8 +8,10 @@ can change between them (Taichi is initialised once per process).  Scenes:
 ``kh2d``
     The 2D Kelvin-Helmholtz initial state of McNally, Lyra & Passy 2012
     (:func:`tisph.ics.kh.kh_initial_state`) with the numerics of the KH scene
-    (``tisph.apps.kh`` defaults: energy formulation, Wendland C4, eta 1.74, i.e. pi (2 eta)^2 = 38
-    neighbours inside the own support, Monaghan viscosity alpha 0.8 with the Balsara switch).
+    (``tisph.apps.kh`` defaults: energy formulation, Wendland C4, eta 2.0, i.e. pi (2 eta)^2 = 50
+    neighbours inside the own support, Monaghan viscosity with the Morris & Monaghan switch,
+    alpha_i in [0.1, 0.8], and the Balsara switch).  ``--set eta=1.74 --set alpha_switch=false``
+    gives the earlier KH numerics (38 neighbours, constant alpha 0.8).
 ``box3d``
     A 3D periodic unit box, k^3 particles on a cubic lattice jittered by 5 % of the spacing,
     rho = 1, P = 1, gamma 5/3, random velocities of rms 1 % of the sound speed (seeded), energy
@@ -50,7 +52,8 @@ MARK = "BENCH_RESULT "
 PHASES = ("neighbours", "density", "force", "integrate")
 
 # used only when tisph.apps.kh cannot be imported; the KH app's own defaults win otherwise
-KH_SETTINGS = dict(formulation="energy", kernel="wendland_c4", eta=1.74, balsara=True, alpha=0.8)
+KH_SETTINGS = dict(formulation="energy", kernel="wendland_c4", eta=2.0, balsara=True, alpha=0.8,
+                   alpha_switch=True, alpha_min=0.1)
 BOX_SETTINGS = dict(formulation="energy", kernel="cubic", eta=1.2, balsara=True, alpha=1.0)
 
 
@@ -226,6 +229,13 @@ def run_worker(cfg: dict) -> dict:
     backend.init(arch=cfg["arch"], precision=cfg["precision"], threads=cfg["threads"] or None)
     t_init = time.perf_counter()
     state, sim_config, lattice = build_state(cfg["scene"], cfg["target"], cfg.get("formulation"))
+    for key, value in cfg.get("overrides", {}).items():
+        if not hasattr(sim_config, key):
+            raise ValueError(f"--set {key}: SimConfig has no field {key!r}")
+        if key == "eta":
+            state.h = state.h * (float(value) / sim_config.eta)  # H = 2 eta V^(1/d)
+        setattr(sim_config, key, value)
+    sim_config.validate()
     t_ic = time.perf_counter()
     rss0, _ = rss_bytes()
     sim = Simulation(state, sim_config)
@@ -272,6 +282,7 @@ def run_worker(cfg: dict) -> dict:
         "lattice": lattice, "arch": cfg["arch"], "precision": cfg["precision"],
         "threads": cfg["threads"] or 0, "formulation": sim_config.formulation,
         "kernel": sim_config.kernel, "eta": sim_config.eta, "alpha": sim_config.alpha,
+        "alpha_switch": sim_config.alpha_switch, "overrides": json.dumps(cfg.get("overrides", {})),
         "balsara": sim_config.balsara, "steps": cfg["steps"],
         "repeats": cfg["repeats"], "warmup": cfg["warmup"],
         "passes_per_step": statistics.mean(passes),
@@ -440,8 +451,19 @@ def main(argv=None) -> int:
     parser.add_argument("--startup-rounds", type=int, default=3)
     parser.add_argument("--skip", default="", help="comma list of parts to skip: ladder,variants,startup")
     parser.add_argument("--arch", default="cpu", help="Taichi arch (default cpu)")
+    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                        help="override a SimConfig field in every configuration (JSON value, e.g. eta=1.74)")
     parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    overrides = {}
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        if not sep:
+            parser.error(f"--set {item!r}: expected FIELD=VALUE")
+        try:
+            overrides[key.strip()] = json.loads(text)
+        except json.JSONDecodeError:
+            overrides[key.strip()] = text
 
     if args.worker:
         result = run_worker(json.loads(args.worker))
@@ -465,7 +487,7 @@ def main(argv=None) -> int:
     def config(scene, size, *, precision="f64", threads=0, label="", formulation=None):
         is_big = size >= big
         return {"scene": scene, "target": size, "arch": args.arch, "precision": precision,
-                "threads": threads, "label": label, "formulation": formulation,
+                "threads": threads, "label": label, "formulation": formulation, "overrides": overrides,
                 "warmup": 1 if is_big else args.warmup,
                 "steps": args.big_steps if is_big else args.steps,
                 "repeats": 1 if is_big else args.repeats}

@@ -74,6 +74,8 @@ def tisph_worker(cfg: dict) -> dict:
     params = scene.parameters()
     params.set("run.n", int(cfg["n"]))
     params.set("run.t_end", float(cfg["t_end"]))
+    for text in cfg.get("set", []):
+        params.assign(text)
     state = scene.build(params)
     sim = Simulation(state, sim_config(scene, params, cfg["formulation"]))
     t0 = time.perf_counter()
@@ -104,7 +106,8 @@ def tisph_worker(cfg: dict) -> dict:
            "ms_per_step": 1e3 * loop_s / max(steps_timed, 1),
            "cpu_loop_s_excl_first": cpu_s,
            "cpu_us_per_particle_step": 1e6 * cpu_s / max(steps_timed * sim.n, 1),
-           "kernel": sim.config.kernel, "eta": sim.config.eta}
+           "kernel": sim.config.kernel, "eta": sim.config.eta,
+           "alpha_switch": sim.config.alpha_switch, "tisph_set": " ".join(cfg.get("set", []))}
     if cfg["problem"] == "sod":
         from tisph.apps._tube import particle_fields
 
@@ -189,10 +192,13 @@ def run_pysph(python: str, problem: str, scheme: str, n: int, tf: float, work: P
     return result
 
 
+TISPH_SET: list = []  # --tisph-set key=value entries, applied to every tisph run
+
+
 def run_tisph(problem: str, formulation: str, n: int, t_end: float, *, threads: int = 1,
               max_steps: int = 0) -> dict:
     cfg = {"problem": problem, "formulation": formulation, "n": n, "t_end": t_end,
-           "threads": threads, "max_steps": max_steps}
+           "threads": threads, "max_steps": max_steps, "set": list(TISPH_SET)}
     cmd = [sys.executable, str(Path(__file__).resolve()), "--tisph-worker", json.dumps(cfg)]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(REPO))
@@ -232,8 +238,12 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="one repeat, sod and a short KH timing only")
     parser.add_argument("--csv", default=None)
     parser.add_argument("--json", default=None)
+    parser.add_argument("--tisph-set", action="append", default=[], metavar="KEY=VALUE",
+                        help="scene parameter for every tisph run, as the apps' --set "
+                             "(e.g. sph.alpha_switch=true); repeatable")
     parser.add_argument("--tisph-worker", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    TISPH_SET[:] = args.tisph_set
 
     if args.tisph_worker:
         print(MARK + json.dumps(tisph_worker(json.loads(args.tisph_worker))), flush=True)

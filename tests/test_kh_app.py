@@ -24,10 +24,11 @@ def scene_params(**overrides):
     return params
 
 
-def test_defaults_are_wendland_c4_at_38_neighbours_with_the_balsara_switch():
+def test_defaults_are_wendland_c4_at_50_neighbours_with_both_viscosity_switches():
     params = scene_params()
     assert params["sph.kernel"] == "wendland_c4" and params["sph.balsara"] is True
-    assert neighbour_number(params["sph.eta"], 2) == pytest.approx(38.0, abs=0.1)  # 4 pi eta^2
+    assert params["sph.alpha_switch"] is True and (params["sph.alpha_min"], params["sph.alpha"]) == (0.1, 0.8)
+    assert neighbour_number(params["sph.eta"], 2) == pytest.approx(50.3, abs=0.1)  # 4 pi eta^2
     assert params["kh.gamma"] == pytest.approx(5.0 / 3.0, rel=1e-15)
     assert (params["kh.pressure"], params["kh.rho1"], params["kh.rho2"], params["kh.smoothing"]) == (2.5, 1.0, 2.0, 0.025)
 
@@ -39,7 +40,7 @@ def test_build_gives_the_mcnally_profile_and_seed():
     np.testing.assert_allclose(state.extra["rho"], rho, rtol=1e-15)
     np.testing.assert_array_equal(state.v[:, 0], vx)
     np.testing.assert_allclose(2.5 / ((5.0 / 3.0 - 1.0) * state.u), rho, rtol=1e-13)  # uniform P
-    np.testing.assert_allclose(state.h, 2.0 * 1.74 * np.sqrt(state.m / rho), rtol=1e-14)
+    np.testing.assert_allclose(state.h, 2.0 * params["sph.eta"] * np.sqrt(state.m / rho), rtol=1e-14)
     assert np.all(state.m == state.m[0])
     m0 = mode_amplitude(state.x[:, 0], state.x[:, 1], state.v[:, 1], state.m / rho)
     assert abs(m0 / 0.01 - 1.0) < 0.05  # measured 1e-6

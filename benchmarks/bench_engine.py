@@ -10,8 +10,8 @@ can change between them (Taichi is initialised once per process).  Scenes:
     (:func:`tisph.ics.kh.kh_initial_state`) with the numerics of the KH scene
     (``tisph.apps.kh`` defaults: energy formulation, Wendland C4, eta 2.0, i.e. pi (2 eta)^2 = 50
     neighbours inside the own support, Monaghan viscosity with the Morris & Monaghan switch,
-    alpha_i in [0.1, 0.8], and the Balsara switch).  ``--set eta=1.74 --set alpha_switch=false``
-    gives the earlier KH numerics (38 neighbours, constant alpha 0.8).
+    alpha_i in [0.1, 0.8], and the Balsara switch).  ``--set kh2d:eta=1.74 --set
+    kh2d:alpha_switch=false`` gives the earlier KH numerics (38 neighbours, constant alpha 0.8).
 ``box3d``
     A 3D periodic unit box, k^3 particles on a cubic lattice jittered by 5 % of the spacing,
     rho = 1, P = 1, gamma 5/3, random velocities of rms 1 % of the sound speed (seeded), energy
@@ -229,7 +229,10 @@ def run_worker(cfg: dict) -> dict:
     backend.init(arch=cfg["arch"], precision=cfg["precision"], threads=cfg["threads"] or None)
     t_init = time.perf_counter()
     state, sim_config, lattice = build_state(cfg["scene"], cfg["target"], cfg.get("formulation"))
-    for key, value in cfg.get("overrides", {}).items():
+    for scoped, value in cfg.get("overrides", {}).items():
+        scene, _, key = scoped.rpartition(":")
+        if scene and scene != cfg["scene"]:
+            continue
         if not hasattr(sim_config, key):
             raise ValueError(f"--set {key}: SimConfig has no field {key!r}")
         if key == "eta":
@@ -452,7 +455,8 @@ def main(argv=None) -> int:
     parser.add_argument("--skip", default="", help="comma list of parts to skip: ladder,variants,startup")
     parser.add_argument("--arch", default="cpu", help="Taichi arch (default cpu)")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                        help="override a SimConfig field in every configuration (JSON value, e.g. eta=1.74)")
+                        help="override a SimConfig field (JSON value) in every configuration, or with a "
+                             "scene prefix in that scene's only (e.g. kh2d:eta=1.74)")
     parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     overrides = {}

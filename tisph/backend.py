@@ -78,3 +78,14 @@ def real():
     if _active is None:
         raise RuntimeError("tisph.backend.init() must be called before fields are allocated")
     return _PRECISIONS[_active.precision]
+
+
+SERIAL_BELOW = 8192
+"""Particle count under which the light per-particle loops (kicks, copies, cell bookkeeping) run
+serially on the CPU: launching a parallel loop costs about 45 us there, more than a serial loop
+over a few thousand particles (benchmarks/README.md)."""
+
+
+def serial_loops(n: int) -> bool:
+    """Whether the light loops over ``n`` items should be serial (CPU only, small n)."""
+    return _active is not None and _active.arch == "cpu" and n < SERIAL_BELOW

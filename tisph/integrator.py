@@ -4,7 +4,8 @@ PHYSICS.md section 5.  One step of length dt from synchronised (x, v, u, acc, ud
 
     kick   v <- v + acc dt/2,  u <- u + udot dt/2          (guarded)
     drift  x <- x + v dt;  predict vp = v + acc dt/2, up = u + udot dt/2,
-           H <- H exp(-div v dt / d)  (continuity, as the h-iteration's first guess)
+           H <- H' exp(-div v dt / d)  (continuity, as the h-iteration's first guess, from the
+           Newton proposal H' of the last density pass)
     (new density and forces from x, vp, up)
     kick   v <- v + acc dt/2,  u <- u + udot dt/2          (guarded)
 
@@ -22,6 +23,7 @@ import math
 import numpy as np
 import taichi as ti
 
+from . import backend
 from .particles import ParticleStore
 
 GUARD_NAMES = ("kick_limit", "u_floor")
@@ -46,6 +48,7 @@ class Leapfrog:
         self.box = tuple(float(b) for b in box)
         self.guard_count = ti.field(ti.i64, len(GUARD_NAMES))
         self._big = 1e300 if store.real == ti.f64 else 1e30
+        self.serial = backend.serial_loops(self.n)  # small runs: serial loops launch faster
 
     @ti.func
     def _guarded(self, u_old, du):
@@ -65,6 +68,7 @@ class Leapfrog:
     def kick_drift(self, dt: ti.f64, predict_h: ti.i32):
         """Opening half kick, drift (with periodic wrap) and the prediction to the new time."""
         st = self.store
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             v = st.v[i] + st.acc[i] * (0.5 * dt)
             u = self._guarded(st.u[i], st.udot[i] * (0.5 * dt))
@@ -78,7 +82,8 @@ class Leapfrog:
             st.vp[i] = v + st.acc[i] * (0.5 * dt)
             st.up[i] = self._guarded(u, st.udot[i] * (0.5 * dt))
             if predict_h:
-                st.h[i] *= ti.exp(-st.divv[i] * dt / ti.static(self.dim))
+                # from the last Newton proposal (closer to the fixed point than H itself)
+                st.h[i] = st.h_next[i] * ti.exp(-st.divv[i] * dt / ti.static(self.dim))
 
     @ti.kernel
     def _close(self, half_dt: ti.f64) -> ti.types.vector(3, ti.f64):
@@ -90,6 +95,7 @@ class Leapfrog:
         st = self.store
         dt_next = ti.cast(self._big, ti.f64)
         bad = ti.i64(_NOT_FOUND)
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             v = st.v[i] + st.acc[i] * half_dt
             u = self._guarded(st.u[i], st.udot[i] * half_dt)

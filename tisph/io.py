@@ -221,6 +221,9 @@ FIELDS: Dict[str, FieldInfo] = {
     "VelocityDivergences": FieldInfo((0, 0, -1, 0, 0), 0.0, "Local velocity divergences of the particles"),
     "NeighbourCounts": FieldInfo(_NONE, 0.0, "Neighbours inside the kernel support (self included)",
                                  physical=True, convertible=False),
+    "KernelSupportProposals": FieldInfo(
+        _LENGTH, 1.0, "The last Newton proposals for the kernel support radii H (the next step "
+        "starts its smoothing-length iteration from them)"),
     "ViscosityParameters": FieldInfo(_NONE, 0.0, "Artificial viscosity parameters alpha_i of the particles "
                                      "(Morris & Monaghan 1997 time-dependent switch)",
                                      physical=True, convertible=False),
@@ -776,7 +779,8 @@ RESTART_FORMAT = 1
 # Simulation.restart_data() field -> snapshot dataset (SWIFT's names where SWIFT has one).
 RESTART_DATASETS = {"rho": "Densities", "P": "Pressures", "q": "InternalEnergyDensities",
                     "acc": "Accelerations", "udot": "InternalEnergyRates", "divv": "VelocityDivergences",
-                    "ngb": "NeighbourCounts", "alpha": "ViscosityParameters"}
+                    "ngb": "NeighbourCounts", "alpha": "ViscosityParameters",
+                    "h_next": "KernelSupportProposals"}
 
 
 @functools.lru_cache(maxsize=1)

@@ -22,6 +22,7 @@ import math
 import numpy as np
 import taichi as ti
 
+from . import backend
 from .particles import ParticleStore
 
 log = logging.getLogger(__name__)
@@ -69,6 +70,7 @@ class NeighbourGrid:
         self.h_extrema = ti.field(real, 2)  # min, max
         self.h_hist = ti.field(ti.i32, _HIST_BINS)
         self.track_candidates = track_candidates
+        self.serial = backend.serial_loops(self.n)  # light loops serial for small runs
         self.candidates = ti.field(ti.i64, self.n) if track_candidates else None
         self.interactions = ti.field(ti.i64, self.n) if track_candidates else None
         self._big = 1e300 if real == ti.f64 else 1e30
@@ -87,6 +89,7 @@ class NeighbourGrid:
     def _h_stats(self):
         self.h_extrema[0] = self._big
         self.h_extrema[1] = 0.0
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             ti.atomic_min(self.h_extrema[0], self.store.h[i])
             ti.atomic_max(self.h_extrema[1], self.store.h[i])
@@ -95,6 +98,7 @@ class NeighbourGrid:
     def _h_histogram(self, log_hmin: ti.f64, inv_bin: ti.f64):
         for b in range(_HIST_BINS):
             self.h_hist[b] = 0
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             b = ti.cast((ti.log(ti.cast(self.store.h[i], ti.f64)) - log_hmin) * inv_bin, ti.i32)
             b = ti.min(ti.max(b, 0), _HIST_BINS - 1)
@@ -251,6 +255,7 @@ class NeighbourGrid:
         ti.loop_config(serialize=True)
         for c in range(n_cells):
             self.cell_count[c] = 0
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             xw = self.wrap(self.store.x[i])
             self.store.x[i] = xw
@@ -280,6 +285,8 @@ class NeighbourGrid:
     def _permute(self):
         vectors = ti.static(tuple(zip(self.carry_vectors, self.staging_vectors)))
         scalars = ti.static(tuple(zip(self.carry_scalars + self.carry_ints, self.staging_scalars)))
+        # parallel even for small runs: serialised, these copy loops made LLVM's compile hang for
+        # some sets of carried fields (Taichi 1.7.4, LLVM 15)
         for k in range(self.n):
             src = self.order[k]
             for f, buf in ti.static(vectors):
@@ -308,17 +315,30 @@ class NeighbourGrid:
 
     @ti.kernel
     def _accept_h(self):
+        ti.loop_config(serialize=self.serial)
         for i in range(self.n):
             self.store.h[i] = self.store.scratch[i]
 
+    @ti.func
+    def _cell_gap2(self, k: ti.template(), c, home, cnt):
+        """Squared distance along axis k between the boxes of cells ``home`` and (unwrapped) ``c``
+        (boxes s cells apart are s - 1 widths apart); 0 when the window spans the whole axis."""
+        g2 = ti.cast(0.0, self.store.real)
+        if cnt < self.ncell[None][k]:
+            g = ti.cast(ti.max(0, ti.abs(c - home) - 1), self.store.real) * self.width[None][k]
+            g2 = g * g
+        return g2
+
     @ti.kernel
     def _reach(self, n_cells: ti.i32):
+        ti.loop_config(serialize=self.serial)
         for c in range(n_cells):
             hm = 0.0
             for p in range(self.cell_start[c], self.cell_start[c + 1]):
                 hm = ti.max(hm, self.store.h[p])
             self.cell_hmax[c] = hm
             self.cell_reach[c] = hm
+        ti.loop_config(serialize=self.serial)
         for c in range(n_cells):
             hm = self.cell_hmax[c]
             if hm > 0.0:
@@ -333,22 +353,35 @@ class NeighbourGrid:
                     if cnt[k] >= nc:
                         lo[k] = 0
                         cnt[k] = nc
-                total = 1
-                for k in ti.static(range(self.dim)):
-                    total *= cnt[k]
-                for t in range(total):
-                    off = self.unravel_in(t, cnt)
-                    target = ti.Vector([0] * self.dim, dt=ti.i32)
-                    gap2 = 0.0
-                    for k in ti.static(range(self.dim)):
-                        target[k] = self.wrap_cell(k, lo[k] + off[k])
-                        if cnt[k] < self.ncell[None][k]:
-                            # boxes of cells s apart along k are (s - 1) widths apart
-                            s = ti.abs(lo[k] + off[k] - cc[k])
-                            g = ti.cast(ti.max(0, s - 1), self.store.real) * self.width[None][k]
-                            gap2 += g * g
-                    if gap2 < hm * hm:
-                        ti.atomic_max(self.cell_reach[self.linear_index(target)], hm)
+                hm2 = hm * hm
+                if ti.static(self.dim == 1):
+                    for a in range(cnt[0]):
+                        if self._cell_gap2(0, lo[0] + a, cc[0], cnt[0]) < hm2:
+                            t0, _ = self.wrap_near(0, lo[0] + a)
+                            ti.atomic_max(self.cell_reach[t0], hm)
+                elif ti.static(self.dim == 2):
+                    for a in range(cnt[0]):
+                        g0 = self._cell_gap2(0, lo[0] + a, cc[0], cnt[0])
+                        if g0 < hm2:
+                            t0, _ = self.wrap_near(0, lo[0] + a)
+                            for b in range(cnt[1]):
+                                if g0 + self._cell_gap2(1, lo[1] + b, cc[1], cnt[1]) < hm2:
+                                    t1, _ = self.wrap_near(1, lo[1] + b)
+                                    ti.atomic_max(self.cell_reach[t0 * self.ncell[None][1] + t1], hm)
+                else:
+                    for a in range(cnt[0]):
+                        g0 = self._cell_gap2(0, lo[0] + a, cc[0], cnt[0])
+                        if g0 < hm2:
+                            t0, _ = self.wrap_near(0, lo[0] + a)
+                            for b in range(cnt[1]):
+                                g01 = g0 + self._cell_gap2(1, lo[1] + b, cc[1], cnt[1])
+                                if g01 < hm2:
+                                    t1, _ = self.wrap_near(1, lo[1] + b)
+                                    t01 = t0 * self.ncell[None][1] + t1
+                                    for e in range(cnt[2]):
+                                        if g01 + self._cell_gap2(2, lo[2] + e, cc[2], cnt[2]) < hm2:
+                                            t2, _ = self.wrap_near(2, lo[2] + e)
+                                            ti.atomic_max(self.cell_reach[t01 * self.ncell[None][2] + t2], hm)
 
     @ti.func
     def unravel(self, c):

@@ -211,11 +211,11 @@ class Simulation:
     def _density_pass(self, update_h: ti.i32, only_active: ti.i32, h_tol: ti.f64) -> ti.types.vector(3, ti.f64):
         """One gather of the density sums; returns (max |H_new/H - 1|, max H, particles summed).
 
-        With ``update_h`` each particle proposes a new H (Newton step); a particle whose proposal
-        differs from H by ``h_tol`` or more is marked active and its proposal goes to
-        ``store.scratch``, the others keep H there (the caller accepts scratch as H, so every
-        particle of this pass sees the same H_j).  With ``only_active`` just the active particles
-        are summed again.
+        With ``update_h`` each particle proposes a new H (Newton step, kept in ``store.h_next``
+        as the next step's first guess); a particle whose proposal differs from H by ``h_tol`` or
+        more is marked active and its proposal goes to ``store.scratch``, the others keep H there
+        (the caller accepts scratch as H, so every particle of this pass sees the same H_j).
+        With ``only_active`` just the active particles are summed again.
         """
         st = self.store
         form = self.form
@@ -244,12 +244,17 @@ class Simulation:
             if update_h:
                 Hnew = form.newton_support(i, y, tot[1])
                 change = ti.cast(ti.abs(Hnew / st.h[i] - 1.0), ti.f64)
+                st.h_next[i] = Hnew
                 st.scratch[i] = st.h[i]
                 self._h_active[i] = ti.cast(0, ti.i8)
                 if change >= h_tol:
                     st.scratch[i] = Hnew
                     self._h_active[i] = ti.cast(1, ti.i8)
                 ti.atomic_max(residual, change)
+            else:
+                # fixed H, or the pass after an iteration that did not converge: the next step
+                # starts from this H, not from a proposal that failed
+                st.h_next[i] = st.h[i]
         return ti.Vector([residual, hmax, ti.cast(summed, ti.f64)])
 
     @ti.kernel
@@ -397,7 +402,7 @@ class Simulation:
 
     # -- restart ------------------------------------------------------------------------------
     def _restart_field_names(self) -> tuple:
-        return (("acc", "udot", "divv", "rho", "P", "ngb") + (("q",) if self.store.has_q else ())
+        return (("acc", "udot", "divv", "rho", "P", "ngb", "h_next") + (("q",) if self.store.has_q else ())
                 + (("alpha",) if self.store.alpha is not None else ()))
 
     def restart_data(self) -> tuple:

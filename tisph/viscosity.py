@@ -25,6 +25,7 @@ decays to alpha_min over a few h / c elsewhere, so shear flows (KH) see little v
 
 import taichi as ti
 
+from . import backend
 from .particles import ParticleStore
 
 
@@ -54,6 +55,7 @@ class MonaghanViscosity:
                 raise ValueError("the time-dependent switch needs a store with an alpha field")
         self.alpha_min = float(alpha_min) if self.switch else self.alpha
         self.decay = float(decay)
+        self.serial = backend.serial_loops(store.n)
 
     @ti.func
     def balsara_factor(self, i, c_i):
@@ -84,6 +86,7 @@ class MonaghanViscosity:
         st = self.store
         a_min = ti.static(self.alpha_min)
         a_max = ti.static(self.alpha)
+        ti.loop_config(serialize=self.serial)
         for i in range(st.n):
             rate = ti.static(self.decay) * st.cs[i] / (0.5 * st.h[i])
             source = ti.max(-st.divv[i], 0.0)
@@ -98,6 +101,7 @@ class MonaghanViscosity:
 
     @ti.kernel
     def _fill(self, value: ti.f64):
+        ti.loop_config(serialize=self.serial)
         for i in range(self.store.n):
             self.store.alpha[i] = value
 

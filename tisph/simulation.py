@@ -15,7 +15,6 @@ from typing import Optional
 import logging
 import math
 import time as _time
-from typing import Optional
 from dataclasses import asdict, dataclass, field
 
 import numpy as np

@@ -2,6 +2,7 @@
 
     python benchmarks/compare_pysph.py [--pysph-python /work/pysph_venv/bin/python]
         [--parts sod,kh,khtime] [--repeats 3] [--quick] [--csv out.csv] [--json out.json]
+        [--tisph-set [sod:|kh:]KEY=VALUE] [--sod-tuned KEY=VALUE,...]
 
 PySPH (PyPI ``pysph``, installed in its own virtualenv; see benchmarks/README.md) runs its own
 gas-dynamics examples through ``benchmarks/pysph_run.py``; tisph runs the same problem through
@@ -19,7 +20,9 @@ Errors, computed the same way for both codes (tisph's definitions):
   at 0 and mirror walls; its particles are shifted by +1, so the window is its whole tube.
   ``--n 1280`` in PySPH (``--nl``) gives 1280 + 160 = 1440 particles in a tube of length 1;
   tisph's ``--n 1280`` gives 1440 particles in its tube of length 2 (two interfaces), i.e.
-  twice PySPH's spacing, so tisph is also run at ``--n 2560`` (2880 particles, PySPH's spacing).
+  twice PySPH's spacing, so tisph is also run at ``--n 2560`` (2880 particles, PySPH's spacing),
+  once with the Sod scene's defaults (cubic spline, 4.8 neighbours, alpha 1, beta 3) and once
+  with ``--sod-tuned`` settings (default: Wendland C4 at 6.4 neighbours and PySPH's beta = 2).
 * KH (McNally et al. 2012, t = 1.5): the mode amplitude M (``tisph.analysis.kh_amplitude``,
   V_i = m_i / rho_i) and |M / 0.148 - 1|.  PySPH: n x n square lattice, unequal masses;
   tisph: the equal-mass row lattice of ``tisph.ics.kh`` at the nearest particle count.
@@ -192,13 +195,31 @@ def run_pysph(python: str, problem: str, scheme: str, n: int, tf: float, work: P
     return result
 
 
-TISPH_SET: list = []  # --tisph-set key=value entries, applied to every tisph run
+TISPH_SET: list = []  # --tisph-set [problem:]key=value entries
+SOD_TUNED = ("sph.kernel=wendland_c4", "sph.eta=1.6", "sph.beta=2")
+"""tisph's Sod settings of the extra matched-spacing row: the Wendland C4 kernel at 6.4 neighbours
+(PySPH's example: a Gaussian with h = 1.2 dx, 7.2 neighbours inside its 3h cut-off) and PySPH's
+beta = 2; alpha stays 1 (PySPH: 1 times Balsara's factor, about 1 in 1D)."""
+
+
+def settings_for(problem: str, extra=()) -> list:
+    """The --tisph-set entries that apply to ``problem`` (unprefixed ones apply to every problem),
+    after ``extra``, so that the command line has the last word."""
+    out = list(extra)
+    for text in TISPH_SET:
+        scope, sep, rest = text.partition(":")
+        if sep and "=" not in scope:
+            if scope == problem:
+                out.append(rest)
+        else:
+            out.append(text)
+    return out
 
 
 def run_tisph(problem: str, formulation: str, n: int, t_end: float, *, threads: int = 1,
-              max_steps: int = 0) -> dict:
+              max_steps: int = 0, extra_set=()) -> dict:
     cfg = {"problem": problem, "formulation": formulation, "n": n, "t_end": t_end,
-           "threads": threads, "max_steps": max_steps, "set": list(TISPH_SET)}
+           "threads": threads, "max_steps": max_steps, "set": settings_for(problem, extra_set)}
     cmd = [sys.executable, str(Path(__file__).resolve()), "--tisph-worker", json.dumps(cfg)]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(REPO))
@@ -238,9 +259,13 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="one repeat, sod and a short KH timing only")
     parser.add_argument("--csv", default=None)
     parser.add_argument("--json", default=None)
-    parser.add_argument("--tisph-set", action="append", default=[], metavar="KEY=VALUE",
+    parser.add_argument("--tisph-set", action="append", default=[], metavar="[PROBLEM:]KEY=VALUE",
                         help="scene parameter for every tisph run, as the apps' --set "
-                             "(e.g. sph.alpha_switch=true); repeatable")
+                             "(e.g. sph.alpha_switch=true), or with a prefix sod: or kh: for that "
+                             "problem's runs only (e.g. sod:sph.eta=1.5); repeatable")
+    parser.add_argument("--sod-tuned", default=",".join(SOD_TUNED),
+                        help="comma list of tisph settings of the extra matched-spacing Sod row "
+                             "('' drops that row; default: %(default)s)")
     parser.add_argument("--tisph-worker", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     TISPH_SET[:] = args.tisph_set
@@ -272,6 +297,10 @@ def main(argv=None) -> int:
         best = min(range(max(8, n - 2), n + 3), key=lambda k: abs(kh_initial_state(k).n - count))
         return best
 
+    tuned = [t.strip() for t in args.sod_tuned.split(",") if t.strip()]
+    sod_rows = [(args.sod_n, "count", ()), (2 * args.sod_n, "spacing", ())]
+    if tuned:
+        sod_rows.append((2 * args.sod_n, "spacing, tuned", tuple(tuned)))
     rows = []
     work = Path(tempfile.mkdtemp(prefix="compare_pysph_"))
     t_all = time.perf_counter()
@@ -282,9 +311,9 @@ def main(argv=None) -> int:
                     log(f"sod rep {rep}: PySPH {scheme} nl={args.sod_n} ...")
                     r = run_pysph(args.pysph_python, "sod", scheme, args.sod_n, SOD_T, work)
                     rows.append(dict(r, part="sod", rep=rep))
-                    for n, match in ((args.sod_n, "count"), (2 * args.sod_n, "spacing")):
+                    for n, match, extra in sod_rows:
                         log(f"sod rep {rep}: tisph {form} n={n} ({match}) ...")
-                        r = run_tisph("sod", form, n, SOD_T, threads=1)
+                        r = run_tisph("sod", form, n, SOD_T, threads=1, extra_set=extra)
                         rows.append(dict(r, part="sod", rep=rep, match=match))
         if "kh" in parts:
             tn = kh_match(args.kh_n ** 2)
@@ -342,7 +371,7 @@ def report(rows, pairs) -> None:
         ms = summarise(rs, "ms_per_step")
         c = summarise(rs, "cpu_us_per_particle_step")
         r0 = rs[0]
-        print(f"  {label:<34} N={r0['N']:>6d} steps={r0['steps']:>5d} thr={r0.get('threads', 1)} "
+        print(f"  {label:<42} N={r0['N']:>6d} steps={r0['steps']:>5d} thr={r0.get('threads', 1)} "
               f"us/particle-step wall {s['med']:7.2f} [{s['min']:.2f}-{s['max']:.2f}] "
               f"cpu {c['med']:7.2f} [{c['min']:.2f}-{c['max']:.2f}] "
               f"ms/step {ms['med']:7.3f} (runs {s['runs']}){extra}")
@@ -360,10 +389,12 @@ def report(rows, pairs) -> None:
             err = lambda r: (f"  L1 rho {r['L1_rho']:.3e} P {r['L1_P']:.3e} v {r['L1_v']:.3e}"
                              f"  (unweighted rho {r['L1u_rho']:.3e})")
             base = line(f"PySPH {scheme}", p, err(p[0]))
-            for match in ("count", "spacing"):
+            for match in ("count", "spacing", "spacing, tuned"):
                 t = select("sod", "tisph", form, match=match)
                 if t:
                     med = line(f"tisph {form} (matched {match})", t, err(t[0]))
+                    if match == "spacing, tuned":
+                        print(f"    ({t[0]['tisph_set']})")
                     print(f"    ratio tisph/PySPH us/particle-step: wall {med / base:.3f}, cpu {cpu_ratio(t, p):.3f}; "
                           f"ms/step ratio = {summarise(t, 'ms_per_step')['med'] / summarise(p, 'ms_per_step')['med']:.3f}")
     if any(r.get("part") == "kh" for r in rows):

@@ -129,3 +129,24 @@ def test_2d_energy_form_restart_is_bitwise_and_a_naive_one_is_not(tmp_path):
     sn = naive.state()
     dx = np.max(np.abs(sn.x - a.state().x))
     assert 1e-9 < dx < 1e-4  # measured 2.8e-6
+
+
+def test_one_thread_and_two_threads_give_the_same_trajectory_bit_for_bit(tmp_path):
+    """With one thread every loop runs serially (tisph.backend.one_thread); every sum is still a
+    per-particle gather in store order and every reduction a min/max or integer count, so the
+    thread count must not change a single bit."""
+    import os
+    import subprocess
+    import sys
+
+    finals, steps = [], []
+    for threads in (1, 2):
+        out = tmp_path / f"threads{threads}"
+        cmd = [sys.executable, "-m", "tisph.apps.square", "--n", "16", "--t-end", "0.1", "--threads", str(threads),
+               "--no-frames", "--quiet", "--out", str(out)]
+        done = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ), timeout=300)
+        assert done.returncode == 0, done.stderr
+        finals.append(io.load(snapshots(out)[-1]))
+        steps.append(json.loads((out / "summary.json").read_text())["steps"])
+    assert steps[0] == steps[1] > 25
+    assert_same_run(*finals)

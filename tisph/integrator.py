@@ -86,7 +86,7 @@ class Leapfrog:
                 st.h[i] = st.h_next[i] * ti.exp(-st.divv[i] * dt / ti.static(self.dim))
 
     @ti.kernel
-    def _close(self, half_dt: ti.f64) -> ti.types.vector(3, ti.f64):
+    def _close(self, half_dt: ti.f64) -> (ti.f64, ti.i64, ti.i64):
         """Closing half kick, synchronisation (vp = v, up = u), state check and the next time step.
 
         Returns (next dt, lowest id of a particle with a non-finite or non-positive state or -1,
@@ -117,10 +117,10 @@ class Leapfrog:
         total = ti.i64(0)
         for g in ti.static(range(len(GUARD_NAMES))):
             total += self.guard_count[g]
-        bad_out = -1.0
+        bad_out = ti.i64(-1)
         if bad != ti.i64(_NOT_FOUND):
-            bad_out = ti.cast(bad, ti.f64)
-        return ti.Vector([dt_next, bad_out, ti.cast(total, ti.f64)])
+            bad_out = bad
+        return dt_next, bad_out, total
 
     def close(self, half_dt: float) -> tuple:
         """Closing half kick; returns (next dt, bad particle id or -1, total guard activations)."""

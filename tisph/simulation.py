@@ -136,6 +136,7 @@ class Simulation:
                                   track_candidates=track_candidates,
                                   carry=((st.x, st.v, st.vp), (st.u, st.up, st.m, st.h), (st.ids,)))
         self._h_active = ti.field(ti.i8, self.n)  # H still moving in the current h iteration
+        self.serial_pairs = backend.one_thread()  # the pair loops too, when there is one thread
         self._dt_next = math.nan
         self._dt_first = None
         self._h_fail_run = 0
@@ -207,7 +208,7 @@ class Simulation:
         self._force_gather = self.grid.make_gather(force_body, force_reduce)
 
     @ti.kernel
-    def _density_pass(self, update_h: ti.i32, only_active: ti.i32, h_tol: ti.f64) -> ti.types.vector(3, ti.f64):
+    def _density_pass(self, update_h: ti.i32, only_active: ti.i32, h_tol: ti.f64) -> (ti.f64, ti.f64, ti.i32):
         """One gather of the density sums; returns (max |H_new/H - 1|, max H, particles summed).
 
         With ``update_h`` each particle proposes a new H (Newton step, kept in ``store.h_next``
@@ -222,6 +223,7 @@ class Simulation:
         residual = 0.0
         hmax = 0.0
         summed = 0
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             ti.atomic_max(hmax, ti.cast(st.h[i], ti.f64))
             if only_active and self._h_active[i] == 0:
@@ -254,12 +256,13 @@ class Simulation:
                 # fixed H, or the pass after an iteration that did not converge: the next step
                 # starts from this H, not from a proposal that failed
                 st.h_next[i] = st.h[i]
-        return ti.Vector([residual, hmax, ti.cast(summed, ti.f64)])
+        return residual, hmax, summed
 
     @ti.kernel
     def _force_pass(self):
         st = self.store
         d = ti.static(self.dim)
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(self.n):
             tot = self._force_gather(i, ti.Vector([0.0] * (d + 2)))
             a = ti.Vector([0.0] * d)

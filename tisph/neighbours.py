@@ -7,9 +7,11 @@ the support of the seed's symmetrised kernel Wbar_ij = [W(r, H_i) + W(r, H_j)] /
 Cells need not be as wide as the largest support.  Each cell records the largest H among its
 particles (``cell_hmax``) and the largest H of any particle whose support reaches the cell
 (``cell_reach``, found by scattering every cell's ``cell_hmax`` onto the cells it covers with an
-exact float max).  A particle then visits only the cells within max(H_i, cell_reach) of it, and
-skips a cell whose box lies farther than max(H_i, cell_hmax) away.  High density contrasts
-(a few large-H particles among many small-H ones) therefore cost only where they are.
+exact float max).  A particle then visits only the cells within R = max(H_i, cell_reach) of it:
+row by row along the last axis, the cells of a row that the disc (sphere) of radius R touches,
+which are contiguous in the store, so each row is one loop over a particle range (two where it
+wraps round the box).  High density contrasts (a few large-H particles among many small-H ones)
+therefore cost only where they are.
 
 Determinism: the sort is stable (serial scatter in particle order), reductions are integer
 atomics or exact float maxima, and every pair sum is a gather in a fixed order.
@@ -419,14 +421,14 @@ class NeighbourGrid:
         track = self.track_candidates
 
         @ti.func
-        def visit_cell(i, xs, Hi, c, acc, exact_image):
-            """Fold the pairs of cell ``c``; ``xs`` is x_i minus the periodic shift of this cell's
-            image, so dx = xs - x_j directly, unless the window wraps a whole axis
-            (``exact_image`` 0: minimum image per pair)."""
+        def visit_range(i, xs, Hi, first, last, acc, exact_image):
+            """Fold the pairs of the particles first..last-1 (whole cells, contiguous in the store);
+            ``xs`` is x_i minus the periodic shift of their image, so dx = xs - x_j directly,
+            unless the window wraps a whole axis (``exact_image`` 0: minimum image per pair)."""
             result = acc
             examined = 0
             hits = 0
-            for j in range(grid.cell_start[c], grid.cell_start[c + 1]):
+            for j in range(first, last):
                 dx = xs - store.x[j]
                 if not exact_image:
                     dx = grid.min_image(dx)
@@ -444,25 +446,62 @@ class NeighbourGrid:
             return result
 
         @ti.func
+        def visit_row(i, xs, Hi, base, x_last, reach2, acc, exact, full_last):
+            """Fold the cells of one row along the last axis (linear indices base + c) that a
+            disc of squared radius ``reach2`` around x_last can touch: one contiguous particle
+            range, or two where the row wraps round the box (in unwrapped order).  The body is
+            inlined once (a loop over the segments), which keeps the kernels' compile time down."""
+            k = ti.static(dim - 1)
+            nc = grid.ncell[None][k]
+            L = ti.static(grid.box[k])
+            first0, last0, xs_0 = grid.cell_start[base], grid.cell_start[base + nc], xs
+            first1, last1, xs_1 = 0, 0, xs
+            segments = 1
+            ex = ti.cast(exact, ti.i32)
+            if not full_last:
+                w = grid.width[None][k]
+                half = ti.sqrt(ti.max(reach2, 0.0)) * (1.0 + 1e-9)  # padded: the pair test is exact
+                lo = ti.cast(ti.floor((x_last - half) / w), ti.i32)
+                hi = ti.cast(ti.floor((x_last + half) / w), ti.i32)
+                if hi - lo + 1 >= nc:
+                    ex = 0  # the padded row spans the whole axis: minimum image per pair
+                elif lo < 0:
+                    segments = 2
+                    first0, last0 = grid.cell_start[base + lo + nc], grid.cell_start[base + nc]
+                    if exact:
+                        xs_0[k] += L
+                    first1, last1 = grid.cell_start[base], grid.cell_start[base + hi + 1]
+                elif hi >= nc:
+                    segments = 2
+                    first0, last0 = grid.cell_start[base + lo], grid.cell_start[base + nc]
+                    first1, last1 = grid.cell_start[base], grid.cell_start[base + hi - nc + 1]
+                    if exact:
+                        xs_1[k] -= L
+                else:
+                    first0, last0 = grid.cell_start[base + lo], grid.cell_start[base + hi + 1]
+            result = acc
+            if segments == 1:
+                result = visit_range(i, xs_0, Hi, first0, last0, result, ex)
+            else:
+                for seg in range(2):
+                    first, last, xw = first0, last0, xs_0
+                    if seg == 1:
+                        first, last, xw = first1, last1, xs_1
+                    result = visit_range(i, xw, Hi, first, last, result, ex)
+            return result
+
+        @ti.func
         def gather(i, init):
             acc = init
             xi = store.x[i]
             Hi = store.h[i]
             home = grid.linear_index(grid.cell_coords(xi))
             R = ti.max(Hi, grid.cell_reach[home])
+            R2 = R * R
             lo, cnt = grid.search_window(xi, R)
             full0 = cnt[0] == grid.ncell[None][0]
             if ti.static(dim == 1):
-                exact = not full0
-                for a in range(cnt[0]):
-                    g0 = grid.axis_gap(0, xi[0], lo[0] + a, full0)
-                    c0, s0 = grid.wrap_near(0, lo[0] + a)
-                    lim = ti.max(Hi, grid.cell_hmax[c0])
-                    if g0 < lim:
-                        xs = xi
-                        if exact:
-                            xs[0] -= s0
-                        acc = visit_cell(i, xs, Hi, c0, acc, exact)
+                acc = visit_row(i, xi, Hi, 0, xi[0], R2, acc, not full0, full0)
             elif ti.static(dim == 2):
                 full1 = cnt[1] == grid.ncell[None][1]
                 exact = not (full0 or full1)
@@ -470,19 +509,10 @@ class NeighbourGrid:
                     g0 = grid.axis_gap(0, xi[0], lo[0] + a, full0)
                     c0, s0 = grid.wrap_near(0, lo[0] + a)
                     if g0 < R:
-                        xs0 = xi
+                        xs = xi
                         if exact:
-                            xs0[0] -= s0
-                        for b in range(cnt[1]):
-                            g1 = grid.axis_gap(1, xi[1], lo[1] + b, full1)
-                            c1, s1 = grid.wrap_near(1, lo[1] + b)
-                            c = c0 * grid.ncell[None][1] + c1
-                            lim = ti.max(Hi, grid.cell_hmax[c])
-                            if g0 * g0 + g1 * g1 < lim * lim:
-                                xs = xs0
-                                if exact:
-                                    xs[1] -= s1
-                                acc = visit_cell(i, xs, Hi, c, acc, exact)
+                            xs[0] -= s0
+                        acc = visit_row(i, xs, Hi, c0 * grid.ncell[None][1], xi[1], R2 - g0 * g0, acc, exact, full1)
             else:
                 full1 = cnt[1] == grid.ncell[None][1]
                 full2 = cnt[2] == grid.ncell[None][2]
@@ -497,21 +527,13 @@ class NeighbourGrid:
                         for b in range(cnt[1]):
                             g1 = grid.axis_gap(1, xi[1], lo[1] + b, full1)
                             c1, s1 = grid.wrap_near(1, lo[1] + b)
-                            c01 = c0 * grid.ncell[None][1] + c1
-                            if g0 * g0 + g1 * g1 < R * R:
-                                xs1 = xs0
+                            g01 = g0 * g0 + g1 * g1
+                            if g01 < R2:
+                                xs = xs0
                                 if exact:
-                                    xs1[1] -= s1
-                                for e in range(cnt[2]):
-                                    g2 = grid.axis_gap(2, xi[2], lo[2] + e, full2)
-                                    c2, s2 = grid.wrap_near(2, lo[2] + e)
-                                    c = c01 * grid.ncell[None][2] + c2
-                                    lim = ti.max(Hi, grid.cell_hmax[c])
-                                    if g0 * g0 + g1 * g1 + g2 * g2 < lim * lim:
-                                        xs = xs1
-                                        if exact:
-                                            xs[2] -= s2
-                                        acc = visit_cell(i, xs, Hi, c, acc, exact)
+                                    xs[1] -= s1
+                                base = (c0 * grid.ncell[None][1] + c1) * grid.ncell[None][2]
+                                acc = visit_row(i, xs, Hi, base, xi[2], R2 - g01, acc, exact, full2)
             return acc
 
         return gather

@@ -449,8 +449,9 @@ class NeighbourGrid:
         def visit_row(i, xs, Hi, base, x_last, reach2, acc, exact, full_last):
             """Fold the cells of one row along the last axis (linear indices base + c) that a
             disc of squared radius ``reach2`` around x_last can touch: one contiguous particle
-            range, or two where the row wraps round the box (in unwrapped order).  The body is
-            inlined once (a loop over the segments), which keeps the kernels' compile time down."""
+            range, or two where the row wraps round the box (in unwrapped order).  The pair body
+            is inlined twice, for the single range and in a loop over the two ranges of a
+            wrapping row: every further inlined copy adds compile time to every start-up."""
             k = ti.static(dim - 1)
             nc = grid.ncell[None][k]
             L = ti.static(grid.box[k])

@@ -49,7 +49,7 @@ def test_run_snapshot_round_trips_every_field(run2d):
     expected = {"Densities": fields["rho"], "Pressures": fields["P"], "InternalEnergyDensities": fields["q"],
                 "InternalEnergyRates": fields["udot"], "VelocityDivergences": fields["divv"],
                 "NeighbourCounts": fields["ngb"], "Accelerations": np.pad(fields["acc"], ((0, 0), (0, 1))),
-                "KernelSupportProposals": fields["h_next"]}
+                "KernelSupportProposals": fields["h_next"], "PreviousKernelSupportProposals": fields["h_prev"]}
     assert sorted(snap.derived) == sorted(expected)
     for name, values in expected.items():
         assert np.array_equal(snap.derived[name], values), name

@@ -65,8 +65,16 @@ class Leapfrog:
         return u_new
 
     @ti.kernel
-    def kick_drift(self, dt: ti.f64, predict_h: ti.i32):
-        """Opening half kick, drift (with periodic wrap) and the prediction to the new time."""
+    def kick_drift(self, dt: ti.f64, predict_h: ti.i32, dt_ratio: ti.f64):
+        """Opening half kick, drift (with periodic wrap) and the prediction to the new time.
+
+        With ``predict_h`` the first guess of each support radius for the new step is
+        extrapolated from the last two steps' Newton proposals (log-linear, ``dt_ratio`` = this
+        dt over the previous one): H = h_next (h_next / h_prev)^dt_ratio.  The proposals follow
+        the summation's own fixed point, so their history predicts it better than the continuity
+        equation's H = h_next exp(-div v dt / d), which is used where there is no usable history
+        (first step, a restart's first step, dt_ratio outside (0, 2]).
+        """
         st = self.store
         ti.loop_config(serialize=self.serial)
         for i in range(self.n):
@@ -82,8 +90,16 @@ class Leapfrog:
             st.vp[i] = v + st.acc[i] * (0.5 * dt)
             st.up[i] = self._guarded(u, st.udot[i] * (0.5 * dt))
             if predict_h:
-                # from the last Newton proposal (closer to the fixed point than H itself)
-                st.h[i] = st.h_next[i] * ti.exp(-st.divv[i] * dt / ti.static(self.dim))
+                h_new = st.h_next[i]
+                h_old = st.h_prev[i]
+                st.h_prev[i] = h_new
+                if h_old > 0.0 and dt_ratio > 0.0 and dt_ratio <= 2.0:
+                    # clamped to a factor 1.25 per step: a history that jumps is not a trend
+                    lim = ti.static(math.log(1.25))
+                    growth = ti.min(ti.max(ti.log(h_new / h_old) * dt_ratio, -lim), lim)
+                    st.h[i] = h_new * ti.exp(growth)
+                else:
+                    st.h[i] = h_new * ti.exp(-st.divv[i] * dt / ti.static(self.dim))
 
     @ti.kernel
     def _close(self, half_dt: ti.f64) -> (ti.f64, ti.i64, ti.i64):

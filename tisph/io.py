@@ -224,6 +224,10 @@ FIELDS: Dict[str, FieldInfo] = {
     "KernelSupportProposals": FieldInfo(
         _LENGTH, 1.0, "The last Newton proposals for the kernel support radii H (the next step "
         "starts its smoothing-length iteration from them)"),
+    "PreviousKernelSupportProposals": FieldInfo(
+        _LENGTH, 1.0, "The previous step's Newton proposals for the kernel support radii (with "
+        "KernelSupportProposals, the history from which the next step's first guess is extrapolated; "
+        "0 where there is none)"),
     "ViscosityParameters": FieldInfo(_NONE, 0.0, "Artificial viscosity parameters alpha_i of the particles "
                                      "(Morris & Monaghan 1997 time-dependent switch)",
                                      physical=True, convertible=False),
@@ -780,7 +784,7 @@ RESTART_FORMAT = 1
 RESTART_DATASETS = {"rho": "Densities", "P": "Pressures", "q": "InternalEnergyDensities",
                     "acc": "Accelerations", "udot": "InternalEnergyRates", "divv": "VelocityDivergences",
                     "ngb": "NeighbourCounts", "alpha": "ViscosityParameters",
-                    "h_next": "KernelSupportProposals"}
+                    "h_next": "KernelSupportProposals", "h_prev": "PreviousKernelSupportProposals"}
 
 
 @functools.lru_cache(maxsize=1)

@@ -23,7 +23,8 @@ class ParticleStore:
     Always present: x, v (velocity at the last kick), vp (velocity predicted to the current
     time), acc, u (specific energy at the last kick), up (predicted), udot, m, h (support radius),
     rho, P, divv, vsig, cs (sound speed), ids, h_next (the last Newton proposal for h, the next
-    step's first guess) and a scratch field for the h iteration.
+    step's first guess), h_prev (the previous step's h_next, 0 while there is none, from which
+    the next guess is extrapolated) and a scratch field for the h iteration.
     """
 
     def __init__(self, n: int, dim: int, *, energy_density: bool = False, curl: bool = False,
@@ -54,6 +55,7 @@ class ParticleStore:
         self.ids = ti.field(ti.i64, n)
         self.scratch = ti.field(real, n)
         self.h_next = ti.field(real, n)  # the last density pass's Newton proposal for h
+        self.h_prev = ti.field(real, n)  # the previous step's h_next (0: no history yet)
         self.has_q, self.has_curl, self.has_gradh = energy_density, curl, gradh
         self.q = ti.field(real, n) if energy_density else None
         self.curl = ti.field(real, n) if curl else None
@@ -81,6 +83,7 @@ class ParticleStore:
         self.acc.from_numpy(np.zeros((self.n, self.dim), dtype=dtype))
         self.divv.from_numpy(zeros)
         self.h_next.from_numpy(state.h.astype(dtype))
+        self.h_prev.from_numpy(zeros)
 
     def arrays(self, names) -> dict:
         """The named fields as float64/int64 numpy arrays in the store's current (cell) order."""
@@ -97,6 +100,6 @@ class ParticleStore:
         """Bytes of particle data per particle (fields only; the neighbour grid is separate)."""
         size = 8 if self.real == ti.f64 else 4
         vec_fields = 4  # x, v, vp, acc
-        scalar_fields = 12 + sum(f is not None for f in (self.q, self.curl, self.balsara, self.gradh, self.alpha))
+        scalar_fields = 13 + sum(f is not None for f in (self.q, self.curl, self.balsara, self.gradh, self.alpha))
         scalars = vec_fields * self.dim + scalar_fields
         return scalars * size + 4 + 8  # ngb (i32), ids (i64)

@@ -134,11 +134,12 @@ class Simulation:
         st = self.store
         self.grid = NeighbourGrid(st, self.box, cell_fraction=config.cell_fraction,
                                   track_candidates=track_candidates,
-                                  carry=((st.x, st.v, st.vp), (st.u, st.up, st.m, st.h), (st.ids,)))
+                                  carry=((st.x, st.v, st.vp), (st.u, st.up, st.m, st.h, st.h_prev), (st.ids,)))
         self._h_active = ti.field(ti.i8, self.n)  # H still moving in the current h iteration
         self.serial_pairs = backend.one_thread()  # the pair loops too, when there is one thread
         self._dt_next = math.nan
         self._dt_first = None
+        self._dt_prev = 0.0  # the last step's dt, for the smoothing-length predictor (0: none)
         self._h_fail_run = 0
         self._guard_total = 0
         self._build_loops()
@@ -370,7 +371,9 @@ class Simulation:
                 f"time step collapsed at step {self.stats.steps}, t = {self.time:.6g}: dt = {dt:.3e}, "
                 f"{dt / self._dt_first:.1e} of the first step")
         t0 = _time.perf_counter()
-        self.integrator.kick_drift(dt, 0 if self.config.fixed_h else 1)
+        ratio = dt / self._dt_prev if self._dt_prev > 0.0 else 0.0
+        self.integrator.kick_drift(dt, 0 if self.config.fixed_h else 1, ratio)
+        self._dt_prev = dt
         self.stats.seconds["integrate"] += _time.perf_counter() - t0
         self._neighbours()
         self._density()
@@ -404,7 +407,7 @@ class Simulation:
 
     # -- restart ------------------------------------------------------------------------------
     def _restart_field_names(self) -> tuple:
-        return (("acc", "udot", "divv", "rho", "P", "ngb", "h_next") + (("q",) if self.store.has_q else ())
+        return (("acc", "udot", "divv", "rho", "P", "ngb", "h_next", "h_prev") + (("q",) if self.store.has_q else ())
                 + (("alpha",) if self.store.alpha is not None else ()))
 
     def restart_data(self) -> tuple:
@@ -424,6 +427,7 @@ class Simulation:
             "time": self.time,
             "dt_next": self._dt_next,
             "dt_first": self._dt_first,
+            "dt_prev": self._dt_prev,
             "h_fail_run": self._h_fail_run,
             "u_floor": self.integrator.u_floor,
             "grid": self.grid.schedule_state(),
@@ -446,6 +450,9 @@ class Simulation:
             raise ValueError(f"restart data has u_floor {scalars['u_floor']!r} but this simulation uses "
                              f"{self.integrator.u_floor!r}: build its SimConfig with u_floor from the restart data")
         dtype = np.float64 if self.store.real == ti.f64 else np.float32
+        fields = dict(fields)
+        if "h_prev" not in fields and "h_next" in fields:
+            fields["h_prev"] = np.zeros(self.n)  # written before the predictor kept a history
         for name in self._restart_field_names():
             if name not in fields:
                 raise ValueError(f"restart data lacks the particle field {name!r}")
@@ -479,6 +486,7 @@ class Simulation:
         self.time = float(scalars["time"])
         self._dt_next = float(scalars["dt_next"])
         self._dt_first = None if scalars["dt_first"] is None else float(scalars["dt_first"])
+        self._dt_prev = float(scalars.get("dt_prev", 0.0))  # older snapshots: no history
         self._h_fail_run = int(scalars["h_fail_run"])
         t0 = scalars["initial_totals"]
         self.initial_totals = None if t0 is None else {

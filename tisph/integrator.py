@@ -73,7 +73,8 @@ class Leapfrog:
         dt over the previous one): H = h_next (h_next / h_prev)^dt_ratio.  The proposals follow
         the summation's own fixed point, so their history predicts it better than the continuity
         equation's H = h_next exp(-div v dt / d), which is used where there is no usable history
-        (first step, a restart's first step, dt_ratio outside (0, 2]).
+        (the first step, the first after a restart from an older snapshot, dt_ratio outside (0, 2]).
+        The history h_prev is carried with the particles and saved in snapshots.
         """
         st = self.store
         ti.loop_config(serialize=self.serial)

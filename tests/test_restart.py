@@ -5,6 +5,9 @@ restart that restores that order, the previous force pass, the grid schedule and
 stop times repeats the trajectory exactly (same thread count; np.array_equal, no tolerance).
 """
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -136,10 +139,6 @@ def test_one_thread_and_two_threads_agree_to_rounding(tmp_path):
     same gathers in the same order, but the serial and the parallel loop are compiled separately
     and Taichi's fast-math code generation may round them differently, so the two trajectories
     agree to rounding (not bit for bit, unlike a restart at the same thread count)."""
-    import os
-    import subprocess
-    import sys
-
     finals, steps = [], []
     for threads in (1, 2):
         out = tmp_path / f"threads{threads}"

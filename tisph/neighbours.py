@@ -455,16 +455,18 @@ class NeighbourGrid:
             k = ti.static(dim - 1)
             nc = grid.ncell[None][k]
             L = ti.static(grid.box[k])
-            first0, last0, xs_0 = grid.cell_start[base], grid.cell_start[base + nc], xs
+            first0, last0, xs_0 = 0, 0, xs
             first1, last1, xs_1 = 0, 0, xs
             segments = 1
             ex = ti.cast(exact, ti.i32)
+            whole = full_last
             if not full_last:
                 w = grid.width[None][k]
                 half = ti.sqrt(ti.max(reach2, 0.0)) * (1.0 + 1e-9)  # padded: the pair test is exact
                 lo = ti.cast(ti.floor((x_last - half) / w), ti.i32)
                 hi = ti.cast(ti.floor((x_last + half) / w), ti.i32)
                 if hi - lo + 1 >= nc:
+                    whole = True
                     ex = 0  # the padded row spans the whole axis: minimum image per pair
                 elif lo < 0:
                     segments = 2
@@ -480,6 +482,8 @@ class NeighbourGrid:
                         xs_1[k] -= L
                 else:
                     first0, last0 = grid.cell_start[base + lo], grid.cell_start[base + hi + 1]
+            if whole:
+                first0, last0 = grid.cell_start[base], grid.cell_start[base + nc]
             result = acc
             if segments == 1:
                 result = visit_range(i, xs_0, Hi, first0, last0, result, ex)

@@ -55,6 +55,7 @@ SPH_DEFAULTS = {
     "sph.alpha_switch": False,
     "sph.alpha_min": 0.1,
     "sph.alpha_decay": 0.1,
+    "sph.h_continuous": False,
 }
 
 RUN_DEFAULTS = {
@@ -124,7 +125,7 @@ def build_parser(scene: Scene) -> argparse.ArgumentParser:
         prog=f"python -m tisph.apps.{scene.name}", description=scene.description,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="parameters for --set (with defaults):\n" + listing)
-    parser.add_argument("--formulation", choices=sorted(FORMULATIONS), metavar="{" + ",".join(sorted(FORMULATIONS)) + "}",
+    parser.add_argument("--formulation", metavar="{" + ",".join(sorted(FORMULATIONS)) + "}",
                         help=f"SPH formulation (default: {params['sph.formulation']})")
     parser.add_argument("--kernel", metavar="{" + ",".join(KERNEL_NAMES) + "}",
                         help=f"smoothing kernel (default: {params['sph.kernel']})")
@@ -188,8 +189,12 @@ def parse(scene: Scene, argv) -> tuple:
 
 
 def validate_common(scene: Scene, params: Parameters) -> None:
-    if params["sph.formulation"] not in FORMULATIONS:
-        raise ValueError(f"unknown formulation {params['sph.formulation']!r} (choose from {', '.join(sorted(FORMULATIONS))})")
+    from tisph.formulations import formulation_class
+
+    formulation_class(params["sph.formulation"])  # ValueError naming an unknown or renamed one
+    if params["sph.h_continuous"] and formulation_class(params["sph.formulation"]).uses_gradh:
+        raise ValueError(f"sph.h_continuous applies to the symmetrised formulations (standard, energy-seed), "
+                         f"not {params['sph.formulation']!r}")
     if params["sph.kernel"] not in KERNEL_NAMES:
         raise ValueError(f"unknown kernel {params['sph.kernel']!r} (choose from {', '.join(KERNEL_NAMES)})")
     if params["run.n"] <= 0:
@@ -236,7 +241,7 @@ def sim_config(scene: Scene, params: Parameters, formulation: str):
                      h_iterate_all=sph["h_iterate_all"], fixed_h=sph["fixed_h"],
                      guard=sph["guard"], cell_fraction=sph["cell_fraction"],
                      conductivity=sph["conductivity"], alpha_switch=sph["alpha_switch"],
-                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"])
+                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"])
 
 
 @dataclass
@@ -539,8 +544,23 @@ def load_restart(scene: Scene, params: Parameters, path: str):
         if dotted in params:
             params.set(dotted, value)
     params.set("run.compare", False)  # a snapshot holds one formulation's run
+    if _written_by_tisph_01(path):
+        # tisph 0.1 called the seed's equations "energy" and the pressure-energy scheme "energy-gradh"
+        from tisph.formulations import LEGACY_NAMES
+
+        for record in (runner, snapshot.restart["config"]):
+            record["formulation"] = LEGACY_NAMES.get(record["formulation"], record["formulation"])
     params.set("sph.formulation", runner["formulation"])
     return snapshot
+
+
+def _written_by_tisph_01(path: str) -> bool:
+    import h5py
+
+    with h5py.File(path, "r") as fh:
+        version = fh["Code"].attrs.get("Code Version", b"") if "Code" in fh else b""
+    version = version.decode() if isinstance(version, bytes) else str(version)
+    return version.startswith("0.1.")
 
 
 def check_restart(scene: Scene, params: Parameters, snapshot) -> None:

@@ -51,7 +51,7 @@ log = logging.getLogger(__name__)
 
 KH_REFERENCE_TIME = 1.5
 CONDUCTIVITY_VARIANT = "standard+cond"
-DEFAULT_FORMULATIONS = ("standard", "energy", "standard-gradh", "energy-gradh", CONDUCTIVITY_VARIANT)
+DEFAULT_FORMULATIONS = ("standard", "energy", "standard-gradh", "energy-seed", CONDUCTIVITY_VARIANT)
 
 
 # -- what each scene runs ------------------------------------------------------------------------

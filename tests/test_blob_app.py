@@ -69,7 +69,7 @@ def initial():
     params = scene_params(**{"run.n": N_2D})
     state = blob.build(params)
     out = {"params": params, "state": state, "setup": blob.setup(params)}
-    for form in ("standard", "energy"):
+    for form in ("standard", "energy-seed"):
         sim = Simulation(state.copy(), sim_config(blob.SCENE, params, form), track_candidates=True)
         sim.initialise()
         derived, now = sim.derived(), sim.state()
@@ -80,7 +80,7 @@ def initial():
         out[form] = {"rho": derived["rho"], "P": derived["P"], "x": now.x, "cloud_mass": mass0,
                      "conservation": sim.conservation(), "steps": sim.stats.steps,
                      "candidates": sim.grid.candidate_ratio()}
-    config = sim_config(blob.SCENE, params, "energy")
+    config = sim_config(blob.SCENE, params, "energy-seed")
     out["uniform"] = blob.measure_candidate_ratio(blob.uniform_state(params), config, steps=3)
     return out
 
@@ -95,21 +95,21 @@ def test_initial_contrast_and_cloud_mass_through_sph_density(initial):
     lattice_mass = state.m[cloud].sum()
     # the carved lattice holds rho_cloud pi R^2 up to its jagged rim (measured +2.0% at n = 32)
     assert abs(lattice_mass / (10.0 * ball_volume(0.1, 2)) - 1.0) < 0.5 * 2 * (state.m[0] / 10.0) ** 0.5 / 0.1
-    for form in ("standard", "energy"):
+    for form in ("standard", "energy-seed"):
         r = _radius(initial[form]["x"], p)
         rho = initial[form]["rho"]
         assert np.mean(rho[r < 0.3]) == pytest.approx(10.0, rel=1e-2)  # measured 10.01
         assert np.all(np.abs(rho[r > 3.0] - 1.0) < 2e-3)  # measured 1.001
-    # energy form: rho = q / u, every cloud particle passes the cuts; standard SPH smooths the rim
-    assert initial["energy"]["cloud_mass"] == pytest.approx(lattice_mass, rel=1e-12)
+    # the seed's energy form: rho = q / u, every cloud particle passes the cuts; standard SPH smooths the rim
+    assert initial["energy-seed"]["cloud_mass"] == pytest.approx(lattice_mass, rel=1e-12)
     assert 0.9 < initial["standard"]["cloud_mass"] / lattice_mass < 1.0  # measured 0.940
 
 
 def test_initial_pressure_equilibrium(initial):
-    """Uniform P = 1 away from the rim in both; at the rim the energy form stays within 35 %
-    (measured 0.33) and standard SPH shows its pressure blip on the wind side (measured 1.08)."""
+    """Uniform P = 1 away from the rim in both; at the rim the seed's energy form stays within
+    35 % (measured 0.33) and standard SPH shows its pressure blip on the wind side (measured 1.08)."""
     p = initial["setup"]
-    for form, rim_limit in (("energy", 0.35), ("standard", None)):
+    for form, rim_limit in (("energy-seed", 0.35), ("standard", None)):
         P = initial[form]["P"]
         r = _radius(initial[form]["x"], p)
         away = (r < 0.3) | (r > 2.5)
@@ -120,7 +120,7 @@ def test_initial_pressure_equilibrium(initial):
 
 
 def test_short_2d_runs_conserve_momentum(initial):
-    for form in ("standard", "energy"):
+    for form in ("standard", "energy-seed"):
         assert initial[form]["steps"] == 3
         assert initial[form]["conservation"]["momentum"] < 1e-13  # pairwise forces: round-off
         assert initial[form]["conservation"]["energy"] < 1e-4
@@ -131,7 +131,7 @@ def test_candidate_ratio_within_small_factor_of_uniform(initial):
     (measured 4.2 against 2.8 at n = 32 over three steps)."""
     uniform = initial["uniform"]["ratio"]
     assert 2.0 < uniform < 3.5
-    for form in ("standard", "energy"):
+    for form in ("standard", "energy-seed"):
         assert initial[form]["candidates"] / uniform < 1.8
 
 

@@ -38,7 +38,10 @@ def test_sod_run_writes_summary_config_and_profile(tmp_path, capsys):
 
 
 BAD_INPUTS = [
-    (["--formulation", "sph2"], "invalid choice: 'sph2'"),
+    (["--formulation", "sph2"], "unknown formulation 'sph2'"),
+    (["--formulation", "energy-gradh"], "formulation 'energy-gradh' is now called 'energy'"),
+    (["--formulation", "energy", "--set", "sph.h_continuous=true"],
+     "sph.h_continuous applies to the symmetrised formulations (standard, energy-seed), not 'energy'"),
     (["--kernel", "gauss"], "unknown kernel 'gauss'"),
     (["--set", "sph.nonsense=1"], "unknown parameter 'sph.nonsense'"),
     (["--n", "-5"], "--n must be a positive integer, got -5"),

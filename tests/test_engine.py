@@ -28,7 +28,7 @@ def symmetric_sum_numpy(state, weights, kernel):
     return (w * weights[None, :]).sum(axis=1)
 
 
-@pytest.mark.parametrize("formulation", ["standard", "energy"])
+@pytest.mark.parametrize("formulation", ["standard", "energy-seed"])
 @pytest.mark.parametrize("dim,per_side", [(1, 40), (2, 14), (3, 7)])
 def test_uniform_lattice_sums_are_exact_and_forces_vanish(formulation, dim, per_side):
     state = lattice_state(dim, per_side)
@@ -38,7 +38,7 @@ def test_uniform_lattice_sums_are_exact_and_forces_vanish(formulation, dim, per_
     kernel = get_kernel("cubic", dim)
     rho_ref = symmetric_sum_numpy(state, state.m, kernel)
     np.testing.assert_allclose(d["rho"], rho_ref, rtol=1e-12)
-    if formulation == "energy":
+    if formulation == "energy-seed":
         q_ref = symmetric_sum_numpy(state, state.m * state.u, kernel)
         np.testing.assert_allclose(d["q"], q_ref, rtol=1e-12)
     P = d["P"].mean()
@@ -148,7 +148,7 @@ def _partial_h_run(formulation, dim, per_side, iterate_all):
     return sim, rho_iterated, sim.store.rho.to_numpy(), residual, summed
 
 
-@pytest.mark.parametrize("formulation", ["energy", "standard"])
+@pytest.mark.parametrize("formulation", ["energy-seed", "standard"])
 def test_h_passes_after_the_first_sum_only_moving_particles(formulation):
     """Later h passes re-sum only the particles whose H moved: far fewer sums than passes x N,
     and the others' sums stay within a few h_tol of a full recomputation (the symmetrised
@@ -168,7 +168,7 @@ def test_h_passes_after_the_first_sum_only_moving_particles(formulation):
 def test_partial_h_passes_are_exact_for_gather_sums():
     """With the grad-h formulations' own-support sums a particle's sums do not depend on its
     neighbours' H, so re-summing only the moving particles loses nothing."""
-    sim, rho_it, rho_full, residual, _ = _partial_h_run("energy-gradh", 2, 16, iterate_all=False)
+    sim, rho_it, rho_full, residual, _ = _partial_h_run("energy", 2, 16, iterate_all=False)
     assert sim.stats.density_passes > 2 * (sim.stats.steps + 1)
     assert sim.stats.density_sums < 0.98 * sim.stats.density_passes * sim.n  # measured 0.93
     np.testing.assert_array_equal(rho_it, rho_full)
@@ -180,7 +180,8 @@ def _sod_passes(history: bool, steps: int = 150):
 
     state = two_state_tube(200, rho_left=1.0, p_left=1.0, v_left=0.0, rho_right=0.125, p_right=0.1,
                            v_right=0.0, gamma=1.4, eta=1.6)
-    sim = Simulation(state, SimConfig(gamma=1.4, kernel="wendland_c4", eta=1.6, alpha=1.0, beta=2.0))
+    sim = Simulation(state, SimConfig(formulation="energy-seed", gamma=1.4, kernel="wendland_c4", eta=1.6,
+                                      alpha=1.0, beta=2.0))
     sim.initialise()
     p0 = sim.stats.density_passes
     for _ in range(steps):

@@ -11,7 +11,7 @@ from tisph.kernels import get_kernel
 from tisph.simulation import SimConfig, Simulation
 from tisph.state import ParticleState, support_radius
 
-GRADH = ["standard-gradh", "energy-gradh"]
+GRADH = ["standard-gradh", "energy"]
 
 
 def lattice_state(dim, per_side, eta=1.2, u=1.5):
@@ -88,7 +88,7 @@ def test_uniform_lattice_sums_match_brute_force_and_forces_vanish(formulation, d
     ref = gradh_reference(formulation, solved, sim.config.gamma, get_kernel("cubic", dim))
     np.testing.assert_allclose(d["rho"], ref["rho"], rtol=1e-12)
     np.testing.assert_allclose(gradh_field(sim), ref["gradh"], rtol=1e-10, atol=1e-14)
-    if formulation == "energy-gradh":
+    if formulation == "energy":
         np.testing.assert_allclose(d["q"], ref["q"], rtol=1e-12)
     # H_i^d y_i = (2 eta)^d omega_i at the solved H (equal masses: rho / m is the number density)
     np.testing.assert_allclose(solved.h ** dim * d["rho"] / solved.m, (2 * 1.2) ** dim, rtol=1e-8)
@@ -194,18 +194,18 @@ def contact_run(formulation, t_end=0.3, **overrides):
 
 @pytest.fixture(scope="module")
 def contacts():
-    return {f: contact_run(f)[0]["max_dP"] for f in ["standard", "energy"] + GRADH}
+    return {f: contact_run(f)[0]["max_dP"] for f in ["standard", "energy-seed"] + GRADH}
 
 
 def test_grad_h_terms_do_not_remove_the_contact_blip(contacts):
-    """1:4 contact, n = 100, t = 0.3 (measured: standard 0.54, energy 0.115, standard-gradh 0.49,
-    energy-gradh 0.27).  Grad-h terms barely change standard SPH's blip; the gather density of
-    energy-gradh undersamples the sparse side (a dense particle's own support, 2.4 of its
+    """1:4 contact, n = 100, t = 0.3 (measured: standard 0.54, energy-seed 0.115, standard-gradh
+    0.49, energy 0.27).  Grad-h terms barely change standard SPH's blip; the gather density of
+    the energy form undersamples the sparse side (a dense particle's own support, 2.4 of its
     spacings, is shorter than the 4 spacings between light particles), so its blip is over
-    twice that of the symmetrised energy form."""
+    twice that of the seed's symmetrised form (docs/energy-form.md)."""
     assert 0.8 < contacts["standard-gradh"] / contacts["standard"] < 1.0
-    assert contacts["energy-gradh"] > 2.0 * contacts["energy"]
-    assert contacts["energy-gradh"] < contacts["standard"] / 1.5
+    assert contacts["energy"] > 2.0 * contacts["energy-seed"]
+    assert contacts["energy"] < contacts["standard"] / 1.5
 
 
 def test_conductivity_shrinks_the_blip_of_standard_sph_and_conserves_energy(contacts):
@@ -215,7 +215,7 @@ def test_conductivity_shrinks_the_blip_of_standard_sph_and_conserves_energy(cont
     assert sim.conservation()["momentum"] < 1e-13
 
 
-@pytest.mark.parametrize("gather,symmetrised", [("energy-gradh", "energy"), ("standard-gradh", "standard")])
+@pytest.mark.parametrize("gather,symmetrised", [("energy", "energy-seed"), ("standard-gradh", "standard")])
 def test_at_constant_h_the_grad_h_forces_equal_the_symmetrised_ones(gather, symmetrised):
     """One H for every particle and f = 1: W(r, H_i) = Wbar_ij, so both give the same forces."""
     overrides = {"contact.constant_h": True}

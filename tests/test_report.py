@@ -33,7 +33,7 @@ def test_without_overlap_the_power_law_fits_are_compared_at_the_mean_time():
 
 
 def test_quick_report_has_a_row_per_scene_formulation_and_rung(tmp_path, capsys):
-    scenes, formulations = ["sod", "square"], ["standard", "energy-gradh"]
+    scenes, formulations = ["sod", "square"], ["standard", "energy"]
     code = report.main(["--quick", "--in-process", "--out", str(tmp_path), "--scenes", ",".join(scenes),
                         "--formulations", ",".join(formulations)])
     assert code == 0
@@ -52,7 +52,7 @@ def test_quick_report_has_a_row_per_scene_formulation_and_rung(tmp_path, capsys)
         assert float(r["momentum_drift"]) < 1e-12
     text = (tmp_path / "report.md").read_text()
     table_rows = [line for line in text.splitlines() if line.startswith("| standard |")
-                  or line.startswith("| energy-gradh |")]
+                  or line.startswith("| energy |")]
     assert len(table_rows) == 12
     assert text.count("Lowest error at equal wall time") == 2
     for scene in scenes:

@@ -28,7 +28,7 @@ def square_errors(formulation, n=16, t_end=0.5):
 
 @pytest.fixture(scope="module")
 def runs():
-    return {f: square_errors(f) for f in ("standard", "energy-gradh")}
+    return {f: square_errors(f) for f in ("standard", "energy")}
 
 
 def test_initial_state_is_at_rest_and_its_density_error_is_the_smoothed_edge(runs):
@@ -39,10 +39,10 @@ def test_initial_state_is_at_rest_and_its_density_error_is_the_smoothed_edge(run
         assert 0.05 < start["rho_l1"] < 0.2
 
 
-def test_energy_gradh_keeps_the_square_better_than_standard_sph(runs):
-    """n = 16, t = 0.5 (measured: rho_l1 0.32 standard, 0.18 energy-gradh; v_rms 0.033, 0.015)."""
+def test_the_energy_form_keeps_the_square_better_than_standard_sph(runs):
+    """n = 16, t = 0.5 (measured: rho_l1 0.32 standard, 0.18 energy; v_rms 0.033, 0.015)."""
     _, standard, sim_s = runs["standard"]
-    _, gradh, sim_g = runs["energy-gradh"]
+    _, gradh, sim_g = runs["energy"]
     assert gradh["rho_l1"] < 0.7 * standard["rho_l1"]
     assert gradh["v_rms"] < 0.7 * standard["v_rms"]
     assert standard["v_rms"] < 0.06
@@ -53,7 +53,7 @@ def test_energy_gradh_keeps_the_square_better_than_standard_sph(runs):
 
 def test_square_cli_writes_its_errors_and_picture(tmp_path, capsys):
     code = _cli.main(square.SCENE, ["--n", "8", "--t-end", "0.01", "--no-frames", "--quiet",
-                                    "--formulation", "energy-gradh", "--out", str(tmp_path),
+                                    "--formulation", "energy", "--out", str(tmp_path),
                                     "--set", "run.snapshots=false"])
     assert code == 0
     summary = json.loads((tmp_path / "summary.json").read_text())

@@ -32,19 +32,19 @@ def test_every_case_finishes_finite_or_stops_cleanly(energy_results):
             assert r.energy_drift < 0.05
 
 
-def test_energy_form_blast_loses_its_smoothing_lengths_and_energy_gradh_does_not(energy_results):
-    """Energy form: a cold particle beside the hot ones gets a volume U/q 1e7 times too small,
-    so H does not converge (PHYSICS.md section 7): at 12x12 in 9 steps of 1346 (measured), at
-    64x64 in 10 steps running, which stops the run at step 8.  energy-gradh takes H from the
-    number density and converges every step."""
+def test_seed_energy_form_blast_loses_its_smoothing_lengths_and_the_energy_form_does_not(energy_results):
+    """The seed's equations with H from U/q: a cold particle beside the hot ones gets a volume
+    U/q 1e7 times too small, so H does not converge (docs/energy-form.md): at 12x12 in 9 steps
+    of 1346 (measured), at 64x64 in 10 steps running, which stops the run at step 8.  The
+    energy form takes H from the number density and converges every step."""
     _, results = energy_results
-    sedov = next(r for r in results if r.case == "sedov")
-    assert sedov.h_unconverged_steps >= 5
-    gradh = stability.run_case(stability.CASES[0], "energy-gradh", True, 120.0, 20_000)
-    assert gradh.finished
-    assert gradh.h_unconverged_steps == 0
-    assert gradh.steps < sedov.steps / 3  # the energy form's collapsing supports shrink its dt
-    assert 0.0 < gradh.errors["L1_rho"] < 0.5
+    energy = next(r for r in results if r.case == "sedov")
+    seed = stability.run_case(stability.CASES[0], "energy-seed", True, 120.0, 20_000)
+    assert seed.h_unconverged_steps >= 5
+    assert energy.finished
+    assert energy.h_unconverged_steps == 0
+    assert energy.steps < seed.steps / 3  # the seed's collapsing supports shrink its dt
+    assert 0.0 < energy.errors["L1_rho"] < 0.5
 
 
 def test_outputs_have_a_row_per_case_and_formulation(energy_results):

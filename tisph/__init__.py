@@ -3,4 +3,4 @@
 The library never calls ``ti.init`` at import; :mod:`tisph.backend` does that once.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

@@ -252,7 +252,8 @@ _POLICY_NAMES = (
     "sink", "rt", "power spectra", "moving mesh", "moving mesh hydro", "no_io",
 )
 _SCHEME_DESCRIPTIONS = {
-    "energy": "Energy form SPH (Makino 2010; Ritchie & Thomas 2001; pressure-energy, Hopkins 2013)",
+    "energy": "Energy form SPH (Makino 2010) with grad-h terms: pressure-energy SPH, Hopkins 2013",
+    "energy-seed": "Energy form SPH, the symmetrised equations of Makino 2010 (Ritchie & Thomas 2001)",
     "standard": "Density-energy SPH (Monaghan 1992)",
 }
 

@@ -5,8 +5,10 @@ This is the only module whose kernels loop over particle pairs.  Two driver loop
 
 * density pass: y_i = sum_j omega_j Wbar_ij, iterated with Newton updates of H_i until
   max_i |H_new / H - 1| < ``h_tol`` (the smoothing length consistent with the formulation's
-  volume element, PHYSICS.md section 5); passes after the first sum only the particles whose
-  H is still moving (``h_iterate_all`` sums all of them every pass);
+  volume element, docs/energy-form.md); passes after the first sum only the particles whose
+  H is still moving (``h_iterate_all`` sums all of them every pass); with ``h_continuous``
+  each proposal is raised to max_j (H_j - r_ij) so H varies by at most 1 per unit length
+  (docs/energy-form.md);
 * force pass: the formulation's pair term, artificial viscosity, the Price (2008) artificial
   conductivity when ``conductivity`` > 0 (tisph.conductivity), and the signal velocity.
 """
@@ -64,10 +66,16 @@ class SimConfig:
     alpha_switch: bool = False  # Morris & Monaghan (1997) alpha_i in [alpha_min, alpha]
     alpha_min: float = 0.1
     alpha_decay: float = 0.1  # sigma of the switch's decay time h / (sigma c)
+    h_continuous: bool = False  # H_i >= H_j - r_ij for every neighbour j (symmetrised formulations)
 
     def validate(self) -> None:
-        formulation_class(self.formulation)
+        form_cls = formulation_class(self.formulation)
         get_kernel(self.kernel, 1)
+        if self.h_continuous and form_cls.uses_gradh:
+            raise ValueError(f"h_continuous applies to the symmetrised formulations; {self.formulation!r} "
+                             "sets H from its own density sum (its grad-h terms assume that)")
+        if self.h_continuous and self.fixed_h:
+            raise ValueError("h_continuous and fixed_h exclude each other")
         checks = [
             (self.gamma > 1.0, f"gamma must be > 1, got {self.gamma}"),
             (self.eta > 0.0, f"eta must be > 0, got {self.eta}"),
@@ -205,6 +213,16 @@ class Simulation:
                     out[d] += cond.pair(i, j, dx, r, grad)
             return out
 
+        @ti.func
+        def larger(a, b):
+            return ti.max(a, b)
+
+        @ti.func
+        def continuous_support(i, j, dx, r):
+            return st.h_next[j] - r
+
+        if self.config.h_continuous:
+            self._continuity_gather = self.grid.make_gather(continuous_support, larger)
         self._density_gather = self.grid.make_gather(form.density_pair, add)
         self._force_gather = self.grid.make_gather(force_body, force_reduce)
 
@@ -260,6 +278,26 @@ class Simulation:
         return residual, hmax, summed
 
     @ti.kernel
+    def _continuous_h(self) -> ti.f64:
+        """Raise every proposal H_i to max_j (H_j - r_ij) over its neighbours; returns max |H_new/H - 1|.
+
+        With |grad H| <= 1 the support of a particle next to a wider one reaches across the
+        contact, so its sums sample both sides (docs/energy-form.md).  One sweep is the whole
+        envelope: a j with H_j - r_ij > 0 has r_ij < H_j, so every pair that could raise H_i
+        is visited, and by the triangle inequality no chain of neighbours raises it further.
+        """
+        st = self.store
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(self.n):
+            st.scratch[i] = ti.max(st.h_next[i], self._continuity_gather(i, ti.cast(0.0, st.real)))
+        residual = 0.0
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(self.n):
+            st.h_next[i] = st.scratch[i]
+            ti.atomic_max(residual, ti.cast(ti.abs(st.scratch[i] / st.h[i] - 1.0), ti.f64))
+        return residual
+
+    @ti.kernel
     def _force_pass(self):
         st = self.store
         d = ti.static(self.dim)
@@ -293,8 +331,12 @@ class Simulation:
                 # gather (grad-h) sums that is exact; with the symmetrised kernel the others keep
                 # sums over their neighbours' previous H_j (a few 1e-3 of rho at h_tol 1e-3 on a
                 # strongly disordered state, tests/test_engine.py; h_iterate_all avoids it)
-                partial = 1 if 0 < it < _PARTIAL_H_PASSES and not cfg.h_iterate_all else 0
+                # (h_continuous: every pass, since raising one H moves its neighbours' sums)
+                partial = 1 if (0 < it < _PARTIAL_H_PASSES and not cfg.h_iterate_all
+                                and not cfg.h_continuous) else 0
                 residual, hmax, summed = self._density_pass(1, partial, cfg.h_tol)
+                if cfg.h_continuous:
+                    residual = self._continuous_h()
                 self.stats.density_passes += 1
                 self.stats.density_sums += int(summed)
                 if residual < cfg.h_tol:

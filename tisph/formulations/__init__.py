@@ -2,12 +2,19 @@
 from __future__ import annotations
 
 from .energy import EnergySPH
-from .energy_gradh import EnergyGradhSPH
+from .energy_seed import EnergySeedSPH
 from .standard import StandardSPH
 from .standard_gradh import StandardGradhSPH
 
 FORMULATIONS = {"standard": StandardSPH, "energy": EnergySPH,
-                "standard-gradh": StandardGradhSPH, "energy-gradh": EnergyGradhSPH}
+                "standard-gradh": StandardGradhSPH, "energy-seed": EnergySeedSPH}
+
+RENAMED = {"energy-gradh": "energy"}
+"""Names of tisph 0.1, which called the seed's symmetrised equations "energy" and the
+pressure-energy scheme "energy-gradh"."""
+
+LEGACY_NAMES = {"energy": "energy-seed", "energy-gradh": "energy"}
+"""What a formulation name written by tisph 0.1 (snapshots, config files) is called now."""
 
 
 def formulation_class(name: str):
@@ -15,4 +22,7 @@ def formulation_class(name: str):
     try:
         return FORMULATIONS[name]
     except KeyError:
+        if name in RENAMED:
+            raise ValueError(f"formulation {name!r} is now called {RENAMED[name]!r} "
+                             "(the seed's symmetrised equations are 'energy-seed')") from None
         raise ValueError(f"unknown formulation {name!r} (choose from {', '.join(FORMULATIONS)})") from None

@@ -1,53 +1,80 @@
-"""Energy form SPH, the seed's proposal (PHYSICS.md section 4; Ritchie & Thomas 2001 give the same
-discrete equations; it is the ideal-gas case of Saitoh & Makino 2013 and Hopkins 2013).
+"""Energy form SPH with a Lagrangian force: ``--formulation energy``, the energy form the apps use.
 
-    U_j         = m_j u_j                                                    (10)
-    q_i         = sum_j U_j Wbar_ij                                          (11)
-    P_i         = (gamma - 1) q_i                                            (16)
-    rho_i       = m_i q_i / U_i      (diagnostic: output, viscosity, images) (17)
-    m_i dv_i/dt = - sum_j (gamma-1) U_i U_j (1/q_i + 1/q_j) grad_i Wbar_ij    (22)
-    dU_i/dt     =   sum_j (gamma-1) U_i U_j / q_j  v_ij . grad_i Wbar_ij      (18)
+The seed's volume element V_i = U_i / q_i and pressure P_i = (gamma - 1) q_i (Makino 2010, eqs.
+11, 12, 16), with the equations of motion derived from a Lagrangian in which H_i follows the
+particle number density: pressure-energy SPH, Hopkins 2013 (MNRAS 428, 2840, sec. 2.2.2), as
+SWIFT's PressureEnergy scheme defines it (SWIFT theory notes, "SPH flavours").  Why this and not
+the seed's literal equations (:mod:`.energy_seed`): docs/energy-form.md.
 
-Per unit mass (the seed's inner loop), with u the specific energy:
+Hopkins' general formalism with x_i = (gamma-1) m_i u_i (volume weight) and x~_i = 1: the
+smoothing length follows the particle number density, the pressure is smoothed directly,
 
-    dv_i/dt += -(gamma-1) u_i u_j (1/q_i + 1/q_j) m_j grad_i Wbar_ij
-    du_i/dt +=  (gamma-1) u_i m_j u_j / q_j  v_ij . grad_i Wbar_ij
+    n_i   = sum_j W(r_ij, H_i),            H_i = 2 eta n_i^(-1/d)
+    Pbar_i = (gamma-1) q_i,   q_i = sum_j m_j u_j W(r_ij, H_i)
+    rho_i = sum_j m_j W(r_ij, H_i)          (for the viscosity, output and images)
+
+and, with P-bar written through q,
+
+    f_ij    = 1 - a_i / (m_j u_j),   a_i = (H_i / (d n_i)) (dq_i/dH_i) [1 + (H_i / (d n_i)) dn_i/dH_i]^-1
+    dv_i/dt = - sum_j (gamma-1) m_j u_j u_i [f_ij / q_i grad_i W(r_ij, H_i) + f_ji / q_j grad_i W(r_ij, H_j)]
+    du_i/dt =   sum_j (gamma-1) m_j u_j u_i f_ij / q_i  v_ij . grad_i W(r_ij, H_i)
+
+(SWIFT's (gamma-1)^2 / Pbar_i is (gamma-1) / q_i.)  Momentum is conserved pairwise and total
+energy exactly in continuous time for any f_ij, since the same f_ij appears in both.  a_i lives
+in ``store.gradh``.  f_ij grows without bound as u_j -> 0 next to a hot particle: the known weak
+spot of pressure-energy SPH at strong contrasts of u.
 """
 from __future__ import annotations
 
 import taichi as ti
 
-from .base import SymmetrisedFormulation
+from .base import GatherFormulation
 
 
 @ti.data_oriented
-class EnergySPH(SymmetrisedFormulation):
+class EnergySPH(GatherFormulation):
     name = "energy"
     uses_energy_density = True
+    n_extra = 3  # q, dq/dH, rho
 
     @ti.func
     def volume_weight(self, j):
-        return self.store.m[j] * self.store.up[j]
+        return 1.0
+
+    @ti.func
+    def extra_pair(self, i, j, w, dwdh):
+        st = self.store
+        U = st.m[j] * st.up[j]
+        return ti.Vector([U * w, U * dwdh, st.m[j] * w])
 
     @ti.func
     def finish_density(self, i, tot):
         st = self.store
-        y = tot[0]
-        st.q[i] = y
-        st.P[i] = ti.static(self.gamma - 1.0) * y
-        st.rho[i] = y / st.up[i]
+        n = tot[0]
+        k = ti.static(self.extra_offset)
+        q = tot[k]
+        st.q[i] = q
+        st.P[i] = ti.static(self.gamma - 1.0) * q
+        st.rho[i] = tot[k + 2]
+        a = 0.0
+        if ti.static(not self.fixed_h):
+            H = st.h[i]
+            a = H / (ti.static(float(self.dim)) * n) * tot[k + 1] / self.omega(H, n, tot[1])
+        st.gradh[i] = a
 
     @ti.func
     def force_pair(self, i, j, dx, r, grad):
         st = self.store
         gm1 = ti.static(self.gamma - 1.0)
+        gi = self.own_gradient(dx, r, st.h[i])
+        gj = self.own_gradient(dx, r, st.h[j])
         ui = st.up[i]
         uj = st.up[j]
-        inv_qj = 1.0 / st.q[j]
-        muj = gm1 * ui * st.m[j] * uj
+        f_ij = 1.0 - st.gradh[i] / (st.m[j] * uj)
+        f_ji = 1.0 - st.gradh[j] / (st.m[i] * ui)
         out = ti.Vector([0.0] * (self.dim + 1))
-        a = -muj * (1.0 / st.q[i] + inv_qj) * grad
+        a = -gm1 * st.m[j] * uj * ui * (f_ij / st.q[i] * gi + f_ji / st.q[j] * gj)
         for k in ti.static(range(self.dim)):
             out[k] = a[k]
-        out[self.dim] = muj * inv_qj * (st.vp[i] - st.vp[j]).dot(grad)
+        out[self.dim] = gm1 * st.m[j] * uj * ui * f_ij / st.q[i] * (st.vp[i] - st.vp[j]).dot(gi)
         return out

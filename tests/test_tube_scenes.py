@@ -42,9 +42,10 @@ def test_sod_l1_density_falls_with_resolution(formulation):
 
 
 def test_energy_form_removes_most_of_the_pressure_blip_at_a_contact():
-    """Same state, both formulations, t = 1: the energy form's blip is at least 3x smaller."""
+    """Same state, t = 1: the seed's energy form's blip is at least 3x smaller than standard
+    SPH's (the Lagrangian `energy` only 2x: docs/energy-form.md)."""
     standard, _ = run_scene(contact, "standard", **{"run.n": 200})
-    energy, _ = run_scene(contact, "energy", **{"run.n": 200})
+    energy, _ = run_scene(contact, "energy-seed", **{"run.n": 200})
     assert standard["max_dP"] > 0.3  # the known failure of standard SPH (about 50%)
     assert energy["max_dP"] < standard["max_dP"] / 3.0
     assert energy["max_dP"] < 0.15
@@ -53,5 +54,5 @@ def test_energy_form_removes_most_of_the_pressure_blip_at_a_contact():
 
 def test_constant_h_removes_the_rest_of_the_blip_in_the_energy_form():
     """The seed: with constant h there is no jump at the interface (about 2-3% left)."""
-    energy, _ = run_scene(contact, "energy", **{"run.n": 200, "contact.constant_h": True})
+    energy, _ = run_scene(contact, "energy-seed", **{"run.n": 200, "contact.constant_h": True})
     assert energy["max_dP"] < 0.04

@@ -41,14 +41,14 @@ def test_alpha_decays_to_alpha_min_as_the_backward_euler_update_says():
 def sod_pairs():
     """Sod at n = 400 with constant alpha = 1 and with the switch (alpha_max = 1)."""
     out = {}
-    for formulation in ("standard", "energy"):
+    for formulation in ("standard", "energy-seed"):
         const, _ = run_scene(sod, formulation, **{"run.n": 400})
         switched, sim = run_scene(sod, formulation, **{"run.n": 400, "sph.alpha_switch": True})
         out[formulation] = const, switched, sim
     return out
 
 
-@pytest.mark.parametrize("formulation", ["standard", "energy"])
+@pytest.mark.parametrize("formulation", ["standard", "energy-seed"])
 def test_switch_rises_in_the_shock_and_stays_low_elsewhere(sod_pairs, formulation):
     _, _, sim = sod_pairs[formulation]
     a = sim.store.arrays(("x", "alpha"))
@@ -59,9 +59,9 @@ def test_switch_rises_in_the_shock_and_stays_low_elsewhere(sod_pairs, formulatio
     assert alpha[quiet].max() < 0.1 + 1e-3
 
 
-@pytest.mark.parametrize("formulation", ["standard", "energy"])
+@pytest.mark.parametrize("formulation", ["standard", "energy-seed"])
 def test_switch_lowers_the_sod_error(sod_pairs, formulation):
-    """Measured at n = 400: L1(rho) 6.22e-3 -> 5.83e-3 (standard), 6.94e-3 -> 6.43e-3 (energy)."""
+    """Measured at n = 400: L1(rho) 6.22e-3 -> 5.83e-3 (standard), 6.94e-3 -> 6.43e-3 (energy-seed)."""
     const, switched, _ = sod_pairs[formulation]
     assert switched["L1_rho"] < 0.97 * const["L1_rho"]
     assert switched["L1_P"] < const["L1_P"]

@@ -1,4 +1,4 @@
-"""The shared command line of every scene (DESIGN.md "The command line", a contract).
+"""The shared command line of every scene (a contract: scripts and the README rely on it).
 
     python -m tisph.apps.<scene> [--formulation F] [--kernel K] [--n N] [--t-end T]
         [--max-steps K] [--out DIR] [--no-frames] [--video PATH] [--set key=value ...]
@@ -191,8 +191,8 @@ def parse(scene: Scene, argv) -> tuple:
 def validate_common(scene: Scene, params: Parameters) -> None:
     from tisph.formulations import formulation_class
 
-    formulation_class(params["sph.formulation"])  # ValueError naming an unknown or renamed one
-    if params["sph.h_continuous"] and formulation_class(params["sph.formulation"]).uses_gradh:
+    form_cls = formulation_class(params["sph.formulation"])  # ValueError naming an unknown or renamed one
+    if params["sph.h_continuous"] and form_cls.uses_gradh:
         raise ValueError(f"sph.h_continuous applies to the symmetrised formulations (standard, energy-seed), "
                          f"not {params['sph.formulation']!r}")
     if params["sph.kernel"] not in KERNEL_NAMES:
@@ -544,7 +544,7 @@ def load_restart(scene: Scene, params: Parameters, path: str):
         if dotted in params:
             params.set(dotted, value)
     params.set("run.compare", False)  # a snapshot holds one formulation's run
-    if _written_by_tisph_01(path):
+    if str(snapshot.code.get("Code Version", "")).startswith("0.1."):
         # tisph 0.1 called the seed's equations "energy" and the pressure-energy scheme "energy-gradh"
         from tisph.formulations import LEGACY_NAMES
 
@@ -552,15 +552,6 @@ def load_restart(scene: Scene, params: Parameters, path: str):
             record["formulation"] = LEGACY_NAMES.get(record["formulation"], record["formulation"])
     params.set("sph.formulation", runner["formulation"])
     return snapshot
-
-
-def _written_by_tisph_01(path: str) -> bool:
-    import h5py
-
-    with h5py.File(path, "r") as fh:
-        version = fh["Code"].attrs.get("Code Version", b"") if "Code" in fh else b""
-    version = version.decode() if isinstance(version, bytes) else str(version)
-    return version.startswith("0.1.")
 
 
 def check_restart(scene: Scene, params: Parameters, snapshot) -> None:

@@ -9,7 +9,7 @@ them.  ``--n`` is the number of particles per unit length in the low-density lay
 
 Diagnostic: the McNally mode amplitude M(t) (their eqs. 6-9, :mod:`tisph.analysis.kh_amplitude`)
 at every output time, with V_i the formulation's volume element (m/rho for standard SPH, U/q for
-the energy form, i.e. m/rho with rho from PHYSICS.md eq. 17).  DIR/amplitude.csv has the header
+the energy form, i.e. m/rho with rho = m q / U, Makino 2010 eq. 17).  DIR/amplitude.csv has the header
 ``t,<formulation>[,<formulation>]`` (one column per run; ``--compare`` gives
 ``t,standard,energy``), DIR/amplitude.png plots it.  Errors in summary.json:
 
@@ -26,7 +26,7 @@ default, with fixed linear limits 0.9 - 2.1) at every output, the time and formu
 on it, a colour bar at the right; ``--compare`` runs standard and energy SPH from the same
 initial state and shows them side by side.
 
-Numerics chosen for this scene (PHYSICS.md section 6: KH is unforgiving of particle noise):
+Numerics chosen for this scene (KH is unforgiving of particle noise, McNally et al. 2012):
 Wendland C4 kernel at eta = 2.0 (H = 2 eta V^(1/2), mean neighbour number 4 pi eta^2 = 50), the
 Morris & Monaghan (1997) viscosity switch (alpha_i between 0.1 and 0.8) times the Balsara switch,
 the hexagonal-row lattice of :mod:`tisph.ics.kh`.  Measured M(1.5) at n = 48 (3 924 particles,

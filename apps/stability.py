@@ -1,4 +1,4 @@
-"""Stability suite: stiff and extreme cases for every formulation (PHYSICS.md section 7).
+"""Stability suite: stiff and extreme cases for every formulation (Sedov 1959; Toro 2009, ch. 4).
 
     python -m tisph.apps.stability [--out DIR] [--quick] [--cases LIST] [--formulations LIST]
         [--wall-limit S] [--quiet]

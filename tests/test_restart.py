@@ -6,15 +6,17 @@ stop times repeats the trajectory exactly (same thread count; np.array_equal, no
 """
 import json
 import os
+import shutil
 import subprocess
 import sys
 
+import h5py
 import numpy as np
 import pytest
 
 from tisph import io
 from tisph.apps import sod
-from tisph.apps._cli import main
+from tisph.apps._cli import load_restart, main
 from tisph.ics.square import square_initial_state
 from tisph.simulation import SimConfig, Simulation
 
@@ -156,3 +158,17 @@ def test_one_thread_and_two_threads_agree_to_rounding(tmp_path):
         a, b = getattr(one.state, name), getattr(two.state, name)
         scale = float(np.max(np.abs(a)))
         assert np.max(np.abs(a - b)) <= 1e-12 * scale, (name, float(np.max(np.abs(a - b))), scale)
+
+
+def test_a_tisph_01_snapshot_restarts_under_the_new_formulation_names(sod_energy, tmp_path):
+    """tisph 0.1 called the seed's symmetrised equations "energy": its snapshots name that."""
+    old = tmp_path / "old.hdf5"
+    shutil.copy(snapshots(sod_energy[1])[-1], old)
+    params = sod.SCENE.parameters()
+    snapshot = load_restart(sod.SCENE, params, str(old))
+    assert params["sph.formulation"] == "energy" == snapshot.restart["config"]["formulation"]
+    with h5py.File(old, "r+") as fh:
+        fh["Code"].attrs["Code Version"] = "0.1.0"
+    params = sod.SCENE.parameters()
+    snapshot = load_restart(sod.SCENE, params, str(old))
+    assert params["sph.formulation"] == "energy-seed" == snapshot.restart["config"]["formulation"]

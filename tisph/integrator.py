@@ -1,6 +1,6 @@
 """Kick-drift-kick leapfrog with a global time step, time-step criteria and energy guards.
 
-PHYSICS.md section 5.  One step of length dt from synchronised (x, v, u, acc, udot):
+One step of length dt from synchronised (x, v, u, acc, udot):
 
     kick   v <- v + acc dt/2,  u <- u + udot dt/2          (guarded)
     drift  x <- x + v dt;  predict vp = v + acc dt/2, up = u + udot dt/2,

@@ -3,7 +3,7 @@
 A store is sized for exactly ``n`` particles of dimension ``dim``.  Optional fields are
 allocated only when the run needs them:
 
-* ``q`` (internal-energy density, PHYSICS.md eq. 11) only for the energy formulations;
+* ``q`` (internal-energy density, Makino 2010 eq. 11) only for the energy formulations;
 * ``curl`` and ``balsara`` only when the Balsara (1995) switch is on (2D/3D);
 * ``alpha`` (per-particle viscosity parameter) only with the Morris & Monaghan (1997) switch;
 * ``gradh`` (the grad-h correction factor) only for grad-h formulations.

@@ -9,7 +9,7 @@ particle's own support radius H_j (a pixel has no smoothing length of its own),
                                                           (normalised; ``normalise=False``: numerator only)
 
 with V_j the formulation's volume element: m_j / rho_j for standard SPH and U_j / q_j for the
-energy form, which is again m_j / rho_j with rho_j from PHYSICS.md eq. (17); the engine keeps
+energy form, which is again m_j / rho_j with rho_j = m_j q_j / U_j (Makino 2010, eq. 17); the engine keeps
 that rho in ``store.rho`` for both.  The density image is the mass density itself, so a
 particle's image integrates to its mass; the normalised fields reproduce a uniform field
 exactly.  A pixel that no particle reaches is NaN for normalised fields.

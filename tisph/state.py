@@ -5,7 +5,7 @@ Conventions used throughout tisph:
 * ``x`` has shape (N, d) and lies in the periodic box [0, box_k) in each dimension k.
 * ``h`` is the kernel **support radius** H (the kernel vanishes for r >= H).  The
   conventional smoothing length of Monaghan's M4 notation is H / 2, and a scene's
-  ``eta`` is defined by H = 2 eta V^(1/d), V the particle volume (PHYSICS.md section 5).
+  ``eta`` is defined by H = 2 eta V^(1/d), V the particle volume (volume element of the formulation).
 * ``u`` is the specific internal energy, ``m`` the mass, ``ids`` start at 1.
 """
 from __future__ import annotations
@@ -82,7 +82,7 @@ class ParticleState:
 
 
 def support_radius(volume: np.ndarray, eta: float, dim: int) -> np.ndarray:
-    """Support radius H = 2 eta V^(1/d) for particle volumes V (PHYSICS.md section 5)."""
+    """Support radius H = 2 eta V^(1/d) for particle volumes V."""
     return 2.0 * eta * np.asarray(volume, dtype=np.float64) ** (1.0 / dim)
 
 

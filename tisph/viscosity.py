@@ -1,7 +1,7 @@
 """Artificial viscosity: Monaghan (1997) signal-velocity form with an optional Balsara (1995) switch
 and an optional Morris & Monaghan (1997) time-dependent viscosity parameter per particle.
 
-PHYSICS.md section 5, the same for every formulation (rho from eq. 1 or eq. 17):
+The same for every formulation (rho from Makino 2010 eq. 1, or eq. 17 for the seed's energy form):
 
     w_ij    = v_ij . x_ij / |x_ij|,  applied only where w_ij < 0 (approaching)
     vsig_ij = c_i + c_j - beta w_ij

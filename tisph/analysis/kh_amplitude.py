@@ -1,13 +1,13 @@
 """Kelvin-Helmholtz mode amplitude of McNally, Lyra & Passy 2012 (ApJS 201, 18) and its error.
 
-The diagnostic (their eqs. 6-9, PHYSICS.md section 6) projects vy on the seeded mode
+The diagnostic (their eqs. 6-9) projects vy on the seeded mode
 sin/cos(4 pi x), weighted by e(y) = exp(-4 pi |y - 1/4|) for y < 1/2 and
 exp(-4 pi |(1 - y) - 1/4|) otherwise, which peaks on the two interfaces:
 
     S = sum_i V_i vy_i sin(4 pi x_i) e_i,   C = sum_i V_i vy_i cos(4 pi x_i) e_i,
     D = sum_i V_i e_i,                        M = 2 sqrt((S/D)^2 + (C/D)^2).
 
-The paper writes M with S/D and C/D; PHYSICS.md writes 2 sqrt(S^2 + C^2) / D, which is the
+The paper writes M with S/D and C/D; 2 sqrt(S^2 + C^2) / D is the
 same number for D > 0.  With vy = A sin(4 pi x + phi) f(y), M = A int f e dy / int e dy, so
 a uniform seed of amplitude A gives M = A.
 """
@@ -23,7 +23,7 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 #: Converged mode amplitude at t = 1.5 for the McNally et al. 2012 setup (their highest
-#: resolution Pencil Code run, 4096^2), the reference value quoted in PHYSICS.md section 6.
+#: resolution Pencil Code run, 4096^2).
 MCNALLY_REFERENCE_M15 = 0.148
 
 

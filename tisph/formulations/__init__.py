@@ -9,12 +9,9 @@ from .standard_gradh import StandardGradhSPH
 FORMULATIONS = {"standard": StandardSPH, "energy": EnergySPH,
                 "standard-gradh": StandardGradhSPH, "energy-seed": EnergySeedSPH}
 
-RENAMED = {"energy-gradh": "energy"}
-"""Names of tisph 0.1, which called the seed's symmetrised equations "energy" and the
-pressure-energy scheme "energy-gradh"."""
-
 LEGACY_NAMES = {"energy": "energy-seed", "energy-gradh": "energy"}
-"""What a formulation name written by tisph 0.1 (snapshots, config files) is called now."""
+"""What a formulation name written by tisph 0.1 (snapshots, config files) is called now: 0.1
+called the seed's symmetrised equations "energy" and the pressure-energy scheme "energy-gradh"."""
 
 
 def formulation_class(name: str):
@@ -22,7 +19,7 @@ def formulation_class(name: str):
     try:
         return FORMULATIONS[name]
     except KeyError:
-        if name in RENAMED:
-            raise ValueError(f"formulation {name!r} is now called {RENAMED[name]!r} "
+        if name in LEGACY_NAMES:  # only names no longer registered reach here
+            raise ValueError(f"formulation {name!r} is now called {LEGACY_NAMES[name]!r} "
                              "(the seed's symmetrised equations are 'energy-seed')") from None
         raise ValueError(f"unknown formulation {name!r} (choose from {', '.join(FORMULATIONS)})") from None

@@ -11,7 +11,7 @@ the driver loops in :mod:`tisph.simulation` call them and never the other way ro
   grad-h factor); ``newton_support(i, y, dydh)`` proposes H_i from H_i = 2 eta (omega_i / y_i)^(1/d);
 * ``force_pair(i, j, dx, r, grad)`` -> Vector[acc (d), du/dt], ``grad`` = grad_i Wbar_ij.
 
-Symmetrised kernel (PHYSICS.md section 2): Wbar_ij = [W(r, H_i) + W(r, H_j)] / 2.
+Symmetrised kernel (Makino 2010; Hernquist & Katz 1989): Wbar_ij = [W(r, H_i) + W(r, H_j)] / 2.
 :class:`GatherFormulation` is the base of the grad-h formulations, whose density sums use each
 particle's own support W(r, H_i) instead.
 """
@@ -90,7 +90,7 @@ class SymmetrisedFormulation:
 
     @ti.func
     def newton_support(self, i, y, dydh):
-        """Newton step on F(H) = H^d y(H) - (2 eta)^d omega_i (PHYSICS.md section 5), clamped to [1/2, 2] H.
+        """Newton step on F(H) = H^d y(H) - (2 eta)^d omega_i (H = 2 eta V^(1/d), tisph.state), clamped to [1/2, 2] H.
 
         The derivative assumes the neighbours' supports scale with H_i; where that fails (two
         nearly coincident particles) the Newton step overshoots, so it is taken only while it is

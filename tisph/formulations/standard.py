@@ -1,4 +1,4 @@
-"""Standard (density-energy) SPH, the seed's "normal" formulation (PHYSICS.md section 3).
+"""Standard (density-energy) SPH, the seed's "normal" formulation (Makino 2010).
 
     rho_i   = sum_j m_j Wbar_ij                                              (1)
     P_i     = (gamma - 1) rho_i u_i

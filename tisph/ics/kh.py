@@ -61,7 +61,7 @@ integer count cannot hit rho2 / rho1 exactly) is logged, and the realised layer 
 for u and h so that the pressure is exactly uniform.
 
 Derived fields: u = P / ((gamma - 1) rho) at each particle (uniform P), vx from the profile
-at the particle's y, h = support radius H = 2 eta V^(1/2) with V = m / rho (PHYSICS.md section 5;
+at the particle's y, h = support radius H = 2 eta V^(1/2) with V = m / rho (tisph.state;
 the engine recomputes h).  ``state.extra["rho"]`` holds the density the particle was placed for.
 """
 from __future__ import annotations

@@ -56,6 +56,7 @@ SPH_DEFAULTS = {
     "sph.alpha_min": 0.1,
     "sph.alpha_decay": 0.1,
     "sph.h_continuous": False,
+    "sph.h_from": "formulation",
 }
 
 RUN_DEFAULTS = {
@@ -195,6 +196,13 @@ def validate_common(scene: Scene, params: Parameters) -> None:
     if params["sph.h_continuous"] and form_cls.uses_gradh:
         raise ValueError(f"sph.h_continuous applies to the symmetrised formulations (standard, energy-seed), "
                          f"not {params['sph.formulation']!r}")
+    from tisph.simulation import H_FROM
+
+    if params["sph.h_from"] not in H_FROM:
+        raise ValueError(f"unknown sph.h_from {params['sph.h_from']!r} (choose from {', '.join(H_FROM)})")
+    if params["sph.h_from"] != "formulation" and form_cls.uses_gradh:
+        raise ValueError(f"sph.h_from {params['sph.h_from']!r} applies to the symmetrised formulations "
+                         f"(standard, energy-seed), not {params['sph.formulation']!r}")
     if params["sph.kernel"] not in KERNEL_NAMES:
         raise ValueError(f"unknown kernel {params['sph.kernel']!r} (choose from {', '.join(KERNEL_NAMES)})")
     if params["run.n"] <= 0:
@@ -241,7 +249,7 @@ def sim_config(scene: Scene, params: Parameters, formulation: str):
                      h_iterate_all=sph["h_iterate_all"], fixed_h=sph["fixed_h"],
                      guard=sph["guard"], cell_fraction=sph["cell_fraction"],
                      conductivity=sph["conductivity"], alpha_switch=sph["alpha_switch"],
-                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"])
+                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"], h_from=sph["h_from"])
 
 
 @dataclass

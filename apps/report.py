@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
+from . import _variants as variants
+
 log = logging.getLogger(__name__)
 
 KH_REFERENCE_TIME = 1.5
@@ -154,16 +156,10 @@ class Rung:
     finest_figure: Optional[float] = None
 
 
-def _formulation_args(formulation: str) -> list:
-    if formulation == CONDUCTIVITY_VARIANT:
-        return ["--formulation", "standard", "--set", "sph.conductivity=1.0"]
-    return ["--formulation", formulation]
-
-
 def rung_argv(rung: Rung, quick: bool) -> list:
     """Command-line arguments of the scene run for one rung."""
     plan = rung.plan
-    argv = _formulation_args(rung.formulation) + ["--n", str(rung.n), "--out", str(rung.out),
+    argv = variants.cli_args(rung.formulation) + ["--n", str(rung.n), "--out", str(rung.out),
                                                   "--no-frames", "--quiet"]
     t_end = plan.quick_t_end if quick else plan.t_end
     if t_end is not None:
@@ -174,10 +170,6 @@ def rung_argv(rung: Rung, quick: bool) -> list:
     if "run.snapshots" in scene.parameters():
         argv += ["--set", "run.snapshots=false"]
     return argv
-
-
-def _summary_formulation(formulation: str) -> str:
-    return "standard" if formulation == CONDUCTIVITY_VARIANT else formulation
 
 
 def run_rung(rung: Rung, quick: bool, in_process: bool, timeout: float) -> None:
@@ -223,7 +215,7 @@ def run_rung(rung: Rung, quick: bool, in_process: bool, timeout: float) -> None:
         rung.status = failure
     if rung.plan.figure is not None and rung.summary:
         try:
-            rung.figure = rung.plan.figure(rung.out, rung.summary, _summary_formulation(rung.formulation))
+            rung.figure = rung.plan.figure(rung.out, rung.summary, variants.base(rung.formulation))
         except (OSError, ValueError, KeyError) as exc:
             log.warning("could not read %s of %s: %s", rung.plan.figure_name, rung.out, exc)
 
@@ -240,7 +232,7 @@ def load_previous(rung: Rung) -> bool:
     rung.status = summary.get("status", "?")
     rung.wall = float(summary.get("wall_seconds", math.nan))
     if rung.plan.figure is not None:
-        rung.figure = rung.plan.figure(rung.out, summary, _summary_formulation(rung.formulation))
+        rung.figure = rung.plan.figure(rung.out, summary, variants.base(rung.formulation))
     return True
 
 
@@ -248,7 +240,7 @@ def load_previous(rung: Rung) -> bool:
 
 def step_seconds(rung: Rung) -> float:
     """Seconds the rung spent stepping (initialise included), without start-up and output."""
-    run = ((rung.summary or {}).get("runs") or {}).get(_summary_formulation(rung.formulation), {})
+    run = ((rung.summary or {}).get("runs") or {}).get(variants.base(rung.formulation), {})
     value = run.get("step_seconds")
     return float(value) if value is not None else math.nan
 
@@ -348,7 +340,7 @@ CSV_FIELDS = ("scene", "formulation", "rung", "n", "n_particles", "steps", "t_re
 
 def rung_row(rung: Rung) -> dict:
     s = rung.summary or {}
-    run = (s.get("runs") or {}).get(_summary_formulation(rung.formulation), {})
+    run = (s.get("runs") or {}).get(variants.base(rung.formulation), {})
     steps = s.get("steps")
     cons = s.get("conservation") or {}
     errors = s.get("errors") or {}
@@ -420,8 +412,9 @@ def write_markdown(path: Path, plans: list, rungs: list, formulations: list, set
              f"{'in one process' if settings['in_process'] else 'each in its own process'}; "
              f"{settings['cpus']} CPU cores, load average {settings['load_start']} at the start and "
              f"{settings['load_end']} at the end (wall times on a shared machine are noisy).",
-             f"Total wall time {settings['elapsed']:.0f} s.  `{CONDUCTIVITY_VARIANT}` is standard SPH "
-             "with Price (2008) conductivity alpha_u = 1.  wall s: the run's wall_seconds (start-up, "
+             f"Total wall time {settings['elapsed']:.0f} s.  "
+             + "".join(f"`{f}` is {variants.VARIANTS[f][2]}.  " for f in formulations if f in variants.VARIANTS)
+             + "wall s: the run's wall_seconds (start-up, "
              "kernel compilation, stepping, evaluation); step s: stepping alone.  Curves and the "
              f"equal-time comparison use {settings.get('time', 'wall')} time.", ""]
     verdicts = {}
@@ -545,25 +538,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _choose(text: Optional[str], allowed, what: str, default=None) -> list:
-    if not text:
-        return list(allowed if default is None else default)
-    chosen = [t.strip() for t in text.split(",") if t.strip()]
-    for name in chosen:
-        if name not in allowed:
-            raise ValueError(f"unknown {what} {name!r} (choose from {', '.join(allowed)})")
-    return chosen
-
 
 def run_report(args) -> dict:
-    from tisph.formulations import FORMULATIONS
-
     plans_all = available_plans()
     names = [p.scene for p in plans_all]
-    chosen = _choose(args.scenes, names, "scene")
+    chosen = variants.choose(args.scenes, names, "scene")
     plans = [p for p in plans_all if p.scene in chosen]
-    formulations = _choose(args.formulations, list(FORMULATIONS) + [CONDUCTIVITY_VARIANT], "formulation",
-                           [f for f in DEFAULT_FORMULATIONS if f in FORMULATIONS or f == CONDUCTIVITY_VARIANT])
+    formulations = variants.choose(args.formulations, variants.names(), "formulation", DEFAULT_FORMULATIONS)
     if args.rungs:
         try:
             custom = tuple(int(v) for v in args.rungs.split(","))

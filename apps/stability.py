@@ -53,6 +53,8 @@ from tisph.ics.lattice import cubic_lattice
 from tisph.ics.tube import INTERFACE, two_state_tube
 from tisph.state import ParticleState, support_radius
 
+from . import _variants as variants
+
 log = logging.getLogger(__name__)
 
 ETA = 1.2
@@ -253,7 +255,9 @@ def run_case(case: Case, formulation: str, quick: bool, wall_limit: float, step_
     try:
         setup = case.build(quick)
         out.resolution, out.n_particles, out.t_end = setup.resolution, setup.state.n, setup.t_end
-        sim = Simulation(setup.state, SimConfig(formulation=formulation, kernel="cubic", eta=ETA, **setup.config))
+        config = dict(setup.config, **variants.config_overrides(formulation))
+        sim = Simulation(setup.state, SimConfig(formulation=variants.base(formulation), kernel="cubic", eta=ETA,
+                                                **config))
         sim.initialise()
         stalled = 0
         while sim.time < setup.t_end * (1 - 1e-12):
@@ -353,15 +357,6 @@ def write_outputs(out: Path, results: list, quick: bool) -> None:
     (out / "stability.md").write_text("\n".join(lines) + "\n")
 
 
-def _choose(text: Optional[str], allowed, what: str) -> list:
-    if not text:
-        return list(allowed)
-    chosen = [t.strip() for t in text.split(",") if t.strip()]
-    for name in chosen:
-        if name not in allowed:
-            raise ValueError(f"unknown {what} {name!r} (choose from {', '.join(allowed)})")
-    return chosen
-
 
 def run_suite(cases: list, formulations: list, quick: bool, wall_limit: float, step_limit: int,
               out: Optional[Path] = None, quiet: bool = False) -> list:
@@ -393,7 +388,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", default="out/stability", metavar="DIR", help="output directory (default: %(default)s)")
     parser.add_argument("--quick", action="store_true", help="tiny resolutions and end times (seconds per case)")
     parser.add_argument("--cases", metavar="LIST", help=f"comma-separated cases (default: all: {','.join(c.name for c in CASES)})")
-    parser.add_argument("--formulations", metavar="LIST", help="comma-separated formulations (default: all)")
+    parser.add_argument("--formulations", metavar="LIST",
+                        help="comma-separated formulations or variants (default: all; variants: "
+                             + ", ".join(variants.VARIANTS) + ")")
     parser.add_argument("--wall-limit", type=float, default=900.0, metavar="S",
                         help="wall-clock seconds per run before it is stopped (default: %(default)s)")
     parser.add_argument("--step-limit", type=int, default=200_000, metavar="K",
@@ -408,8 +405,8 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.ERROR, format="%(levelname)s %(name)s: %(message)s")
     args = build_parser().parse_args(argv)
     try:
-        cases = [c for c in CASES if c.name in _choose(args.cases, [c.name for c in CASES], "case")]
-        formulations = _choose(args.formulations, list(FORMULATIONS), "formulation")
+        cases = [c for c in CASES if c.name in variants.choose(args.cases, [c.name for c in CASES], "case")]
+        formulations = variants.choose(args.formulations, variants.names(), "formulation", list(FORMULATIONS))
         if not args.wall_limit > 0 or args.step_limit <= 0:
             raise ValueError(f"--wall-limit and --step-limit must be positive, got {args.wall_limit}, {args.step_limit}")
     except ValueError as exc:

@@ -42,6 +42,7 @@ BAD_INPUTS = [
     (["--formulation", "energy-gradh"], "formulation 'energy-gradh' is now called 'energy'"),
     (["--formulation", "energy", "--set", "sph.h_continuous=true"],
      "sph.h_continuous applies to the symmetrised formulations (standard, energy-seed), not 'energy'"),
+    (["--set", "sph.h_from=mass"], "unknown sph.h_from 'mass' (choose from formulation, number)"),
     (["--kernel", "gauss"], "unknown kernel 'gauss'"),
     (["--set", "sph.nonsense=1"], "unknown parameter 'sph.nonsense'"),
     (["--n", "-5"], "--n must be a positive integer, got -5"),

@@ -40,6 +40,11 @@ couples neighbours' H, so where many particles are far from convergence (a stron
 frozen, converged particles can stall the others just above h_tol; full passes then take over."""
 
 
+H_FROM = ("formulation", "number")
+"""What the smoothing length follows: the formulation's own volume element (m/rho, U/q) or the
+number density n_i = sum_j Wbar_ij (symmetrised formulations)."""
+
+
 @dataclass
 class SimConfig:
     """Physical and numerical parameters of one run (every field is a scene parameter)."""
@@ -67,12 +72,18 @@ class SimConfig:
     alpha_min: float = 0.1
     alpha_decay: float = 0.1  # sigma of the switch's decay time h / (sigma c)
     h_continuous: bool = False  # H_i >= H_j - r_ij for every neighbour j (symmetrised formulations)
+    h_from: str = "formulation"  # what H follows: the formulation's own volume, or "number" density
 
     def validate(self) -> None:
         form_cls = formulation_class(self.formulation)
         get_kernel(self.kernel, 1)
         if self.h_continuous and form_cls.uses_gradh:
             raise ValueError(f"h_continuous applies to the symmetrised formulations; {self.formulation!r} "
+                             "sets H from its own density sum (its grad-h terms assume that)")
+        if self.h_from not in H_FROM:
+            raise ValueError(f"unknown h_from {self.h_from!r} (choose from {', '.join(H_FROM)})")
+        if self.h_from != "formulation" and form_cls.uses_gradh:
+            raise ValueError(f"h_from {self.h_from!r} applies to the symmetrised formulations; {self.formulation!r} "
                              "sets H from its own density sum (its grad-h terms assume that)")
         if self.h_continuous and self.fixed_h:
             raise ValueError("h_continuous and fixed_h exclude each other")
@@ -130,7 +141,7 @@ class Simulation:
                                    curl=curl, gradh=form_cls.uses_gradh, alpha=switch)
         self.kernel = get_kernel(config.kernel, self.dim)
         self.form = form_cls(self.store, self.kernel, config.gamma, config.eta, curl,
-                             fixed_h=config.fixed_h)
+                             fixed_h=config.fixed_h, h_from=config.h_from)
         self.viscous = config.alpha > 0.0
         self.visc = MonaghanViscosity(self.store, config.alpha, config.beta, curl,
                                       alpha_min=config.alpha_min if switch else None,

@@ -4,7 +4,8 @@ A formulation is a small set of Taichi-function hooks (in the spirit of SWIFT's 
 the driver loops in :mod:`tisph.simulation` call them and never the other way round:
 
 * ``volume_weight(j)``: omega_j, the particle's share in the "density" sum y_i = sum_j omega_j Wbar_ij
-  whose inverse gives the volume element V_i = omega_i / y_i;
+  whose inverse gives the volume element V_i = omega_i / y_i; ``finish_density`` reads y_i as
+  ``self.volume_sum(tot)``;
 * ``density_pair(i, j, dx, r)`` -> Vector[y, dy/dH_i, -v_ij . grad, curl..., extras..., own-support
   count] (``density_width`` entries; a formulation's own further sums sit in the extras);
 * ``finish_density(i, tot)``: from the whole density-sum vector ``tot`` set rho (and q), P (and the
@@ -32,7 +33,7 @@ class SymmetrisedFormulation:
     uses_gradh = False
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
-                 curl: bool, fixed_h: bool = False):
+                 curl: bool, fixed_h: bool = False, h_from: str = "formulation"):
         self.store = store
         self.fixed_h = bool(fixed_h)
         self.kernel = kernel
@@ -41,8 +42,25 @@ class SymmetrisedFormulation:
         self.dim = store.dim
         self.curl = bool(curl)
         self.ncurl = 0 if not curl else (1 if self.dim == 2 else 3)
-        # density-sum layout: [y, dy/dH, div-sum, curl..., count]
-        self.density_width = 4 + self.ncurl
+        # H from the number density: H_i = 2 eta n_i^(-1/d), n_i = sum_j Wbar_ij, with the
+        # formulation's own volume sum kept beside it (Hopkins 2013's x~ = 1 for these sums)
+        self.number_h = h_from == "number"
+        # density-sum layout: [y_H, dy_H/dH, div-sum, curl..., (volume sum,) count], y_H the sum H follows
+        self.volume_slot = 3 + self.ncurl if self.number_h else 0
+        self.density_width = 4 + self.ncurl + (1 if self.number_h else 0)
+
+    @ti.func
+    def support_weight(self, j):
+        """The weight of the sum that sets H: 1 (number density) or the volume weight omega_j."""
+        w = 1.0
+        if ti.static(not self.number_h):
+            w = self.volume_weight(j)
+        return w
+
+    @ti.func
+    def volume_sum(self, tot):
+        """y_i = sum_j omega_j Wbar_ij from the density-sum vector (V_i = omega_i / y_i)."""
+        return tot[self.volume_slot]
 
     @ti.func
     def mean_gradient(self, i, j, dx, r):
@@ -72,7 +90,7 @@ class SymmetrisedFormulation:
         st = self.store
         Hi = st.h[i]
         Hj = st.h[j]
-        wj = self.volume_weight(j)
+        wj = self.support_weight(j)
         w_i, dwdr_i, dwdh_i = self.kernel.w_all(r, Hi)
         w_j, dwdr_j, dwdh_j = self.kernel.w_all(r, Hj)
         out = ti.Vector([0.0] * self.density_width)
@@ -84,6 +102,8 @@ class SymmetrisedFormulation:
         if r > 0.0:
             g = (0.5 * (dwdr_i + dwdr_j) * (1.0 / r)) * dx
             out = self.velocity_sums(out, wj, st.vp[i] - st.vp[j], g)
+        if ti.static(self.number_h):
+            out[self.volume_slot] = self.volume_weight(j) * 0.5 * (w_i + w_j)
         if r < Hi:
             out[self.density_width - 1] = 1.0
         return out
@@ -98,7 +118,7 @@ class SymmetrisedFormulation:
         """
         d = ti.static(self.dim)
         H = self.store.h[i]
-        w = self.volume_weight(i)
+        w = self.support_weight(i)
         target = ti.static((2.0 * self.eta) ** self.dim) * w
         Hd = H ** d
         F = Hd * y - target
@@ -147,7 +167,9 @@ class GatherFormulation(SymmetrisedFormulation):
     n_extra = 0
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
-                 curl: bool, fixed_h: bool = False):
+                 curl: bool, fixed_h: bool = False, h_from: str = "formulation"):
+        if h_from != "formulation":
+            raise ValueError(f"h_from {h_from!r}: the grad-h terms of {self.name!r} assume its own H prescription")
         super().__init__(store, kernel, gamma, eta, curl, fixed_h)
         self.extra_offset = 3 + self.ncurl
         self.density_width = 4 + self.ncurl + self.n_extra

@@ -40,7 +40,7 @@ class EnergySeedSPH(SymmetrisedFormulation):
     @ti.func
     def finish_density(self, i, tot):
         st = self.store
-        y = tot[0]
+        y = self.volume_sum(tot)
         st.q[i] = y
         st.P[i] = ti.static(self.gamma - 1.0) * y
         st.rho[i] = y / st.up[i]

@@ -23,7 +23,7 @@ class StandardSPH(SymmetrisedFormulation):
     @ti.func
     def finish_density(self, i, tot):
         st = self.store
-        y = tot[0]
+        y = self.volume_sum(tot)
         st.rho[i] = y
         st.P[i] = ti.static(self.gamma - 1.0) * y * st.up[i]
 

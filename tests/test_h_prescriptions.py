@@ -1,4 +1,5 @@
-"""sph.h_continuous: H_i >= H_j - r_ij for every neighbour (brute force), and what it does at a contact."""
+"""How H is set in the symmetrised formulations: sph.h_from = number (H from the number density)
+and sph.h_continuous (H_i >= H_j - r_ij), checked by brute force, and what they do at a contact."""
 import numpy as np
 import pytest
 
@@ -42,9 +43,30 @@ def test_continuous_h_removes_most_of_the_seed_forms_contact_blip():
     assert not any(smooth.stats.guards.values())
 
 
+def test_h_from_number_follows_the_number_density_and_keeps_the_energy_sum():
+    """H_i = 2 eta / n_i (1D) with n_i = sum_j Wbar_ij, while q_i = sum_j U_j Wbar_ij stays the
+    formulation's volume sum (numpy brute force over all pairs)."""
+    sim, _ = contact_sim("energy-seed", 0.0, **{"sph.h_from": "number"})
+    state, q = sim.state(), sim.derived()["q"]
+    x, H, L = state.x[:, 0], state.h, state.box[0]
+    dx = x[:, None] - x[None, :]
+    r = np.abs(dx - L * np.round(dx / L))
+    kernel = sim.kernel
+    wbar = 0.5 * (kernel.w_numpy(r, H[:, None]) + kernel.w_numpy(r, H[None, :]))
+    n = wbar.sum(axis=1)
+    np.testing.assert_allclose(H * n, 2.0 * sim.config.eta, rtol=3 * sim.config.h_tol)
+    np.testing.assert_allclose(q, wbar @ (state.m * state.u), rtol=1e-12)
+    seed, _ = contact_sim("energy-seed", 0.0)
+    assert np.max(np.abs(seed.state().h / H - 1.0)) > 0.05  # H from U/q differs at the contact
+
+
 def test_continuous_h_is_refused_where_the_grad_h_terms_assume_the_own_density():
     sim, _ = contact_sim("energy-seed", 0.0)
     with pytest.raises(ValueError, match="h_continuous applies to the symmetrised formulations; 'energy'"):
         Simulation(sim.state(), SimConfig(formulation="energy", h_continuous=True))
+    with pytest.raises(ValueError, match="h_from 'number' applies to the symmetrised formulations; 'energy'"):
+        Simulation(sim.state(), SimConfig(formulation="energy", h_from="number"))
+    with pytest.raises(ValueError, match="unknown h_from 'mass'"):
+        Simulation(sim.state(), SimConfig(formulation="energy-seed", h_from="mass"))
     with pytest.raises(ValueError, match="h_continuous and fixed_h exclude each other"):
         Simulation(sim.state(), SimConfig(formulation="energy-seed", h_continuous=True, fixed_h=True))

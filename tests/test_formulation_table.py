@@ -1,0 +1,56 @@
+"""The formulation table: one row per formulation or variant, each figure read from its own run."""
+import csv
+import json
+import math
+
+import pytest
+
+from tisph.apps import _variants as variants
+from tisph.apps import formulation_table as table
+
+
+def test_variants_expand_to_a_formulation_and_its_overrides():
+    assert variants.cli_args("energy-seed+hc") == ["--formulation", "energy-seed", "--set", "sph.h_continuous=true"]
+    assert variants.cli_args("standard+cond") == ["--formulation", "standard", "--set", "sph.conductivity=1.0"]
+    assert variants.config_overrides("energy-seed+hc") == {"h_continuous": True}
+    assert variants.base("energy") == "energy" and variants.overrides("energy") == {}
+    with pytest.raises(ValueError, match="unknown formulation 'bogus'"):
+        variants.choose("energy,bogus", variants.names(), "formulation")
+
+
+@pytest.fixture(scope="module")
+def quick_table(tmp_path_factory):
+    out = tmp_path_factory.mktemp("formulations")
+    assert table.main(["--quick", "--in-process", "--quiet", "--formulations", "energy-seed+hc", "--out", str(out)]) == 0
+    return out
+
+
+def test_every_column_has_a_finite_figure_from_its_own_run(quick_table):
+    with open(quick_table / "formulations.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["formulation"] for r in rows] == ["energy-seed+hc"]
+    row = rows[0]
+    assert list(row)[1:] == [c.name for c in table.COLUMNS]
+    for col in table.COLUMNS:
+        assert math.isfinite(float(row[col.name])), (col.name, row[col.name])
+    runs = quick_table / "runs" / "energy-seed+hc"
+    for name in ("contact 1:4 t=0", "contact 1:10 t=1"):
+        col = next(c for c in table.COLUMNS if c.name == name)
+        summary = json.loads((table.run_dir_of(quick_table, "energy-seed+hc", col, True) / "summary.json").read_text())
+        assert summary["formulation"] == "energy-seed"
+        assert float(row[name]) == pytest.approx(summary["errors"]["max_dP"], rel=1e-12)
+        assert (summary["steps"] == 0) == name.endswith("t=0")
+    # the KH amplitude and its cost come from one run
+    kh = [c for c in table.COLUMNS if c.name.startswith("KH") and "sharp" not in c.name]
+    assert len({table.run_dir_of(quick_table, "energy-seed+hc", c, True) for c in kh}) == 1
+    assert len(list(runs.iterdir())) == len({table._run_key(c, True) for c in table.COLUMNS})
+    text = (quick_table / "formulations.md").read_text()
+    assert sum(line.startswith("| energy-seed+hc |") for line in text.splitlines()) == 1
+    assert "sph.h_continuous" in text
+
+
+def test_unknown_formulation_is_a_one_line_error(tmp_path, capsys):
+    assert table.main(["--formulations", "bogus", "--out", str(tmp_path / "never")]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "error: unknown formulation 'bogus' (choose from " + ", ".join(variants.names()) + ")")
+    assert not (tmp_path / "never").exists()

@@ -2,7 +2,7 @@
 to win, in one table (docs/energy-form.md).
 
     python -m tisph.apps.formulation_table [--out DIR] [--formulations LIST] [--jobs K]
-        [--quick] [--in-process] [--quiet]
+        [--quick] [--in-process] [--resume] [--quiet]
 
 Columns, each from a scene run's summary.json or a stability-suite row:
 
@@ -161,13 +161,25 @@ def _run(module: str, argv: list, run_dir: Path, in_process: bool) -> None:
         subprocess.run([sys.executable, "-m", module] + argv, stdout=fh, stderr=subprocess.STDOUT, check=False)
 
 
-def build_table(formulations: list, out: Path, quick: bool, jobs: int, in_process: bool, quiet: bool) -> list:
-    """Run every column for every formulation; returns rows {formulation, column: value}."""
+def _finished(run_dir: Path) -> bool:
+    """Whether a run left its result (a summary.json with a status, or the suite's CSV)."""
+    if (run_dir / "stability.csv").exists():
+        return True
+    try:
+        return "status" in json.loads((run_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+
+
+def build_table(formulations: list, out: Path, quick: bool, jobs: int, in_process: bool, quiet: bool,
+                resume: bool = False) -> list:
+    """Run every column for every formulation (with ``resume``, only those without a result);
+    returns rows {formulation, column: value}."""
     todo = {}
     for f in formulations:
         for col in COLUMNS:
             run_dir = run_dir_of(out, f, col, quick)
-            if run_dir not in todo:
+            if run_dir not in todo and not (resume and _finished(run_dir)):
                 todo[run_dir] = _command(col, f, run_dir, quick, in_process)
     if in_process:
         for run_dir, (module, argv) in todo.items():
@@ -223,6 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="runs at a time (default: the CPU count)")
     parser.add_argument("--quick", action="store_true", help="tiny resolutions and end times")
     parser.add_argument("--in-process", action="store_true", help="run everything in this process, one at a time")
+    parser.add_argument("--resume", action="store_true", help="keep the runs that already have a result")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
@@ -239,7 +252,7 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows = build_table(formulations, out, args.quick, args.jobs, args.in_process, args.quiet)
+    rows = build_table(formulations, out, args.quick, args.jobs, args.in_process, args.quiet, args.resume)
     write_outputs(out, rows, args.quick)
     if not args.quiet:
         print(f"wrote {out / 'formulations.md'} and {out / 'formulations.csv'}")

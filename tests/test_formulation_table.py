@@ -54,3 +54,13 @@ def test_unknown_formulation_is_a_one_line_error(tmp_path, capsys):
     assert capsys.readouterr().err.strip() == (
         "error: unknown formulation 'bogus' (choose from " + ", ".join(variants.names()) + ")")
     assert not (tmp_path / "never").exists()
+
+
+def test_resume_keeps_finished_runs(quick_table):
+    results = sorted(quick_table.glob("runs/*/*/summary.json")) + sorted(quick_table.glob("runs/*/*/stability.csv"))
+    before = {p: p.stat().st_mtime_ns for p in results}
+    table_before = (quick_table / "formulations.csv").read_text()
+    argv = ["--quick", "--in-process", "--quiet", "--resume", "--formulations", "energy-seed+hc", "--out", str(quick_table)]
+    assert table.main(argv) == 0
+    assert {p: p.stat().st_mtime_ns for p in results} == before
+    assert (quick_table / "formulations.csv").read_text() == table_before

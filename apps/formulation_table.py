@@ -54,6 +54,11 @@ class Column:
     read: Callable  # read(run_dir, formulation) -> float or str
 
 
+def _short(status: str) -> str:
+    """A stop's reason up to its second colon ("stopped: time step collapsed at step 99, t = 1e-5")."""
+    return ":".join(status.split(":")[:2])
+
+
 def _summary(run_dir: Path) -> dict:
     return json.loads((run_dir / "summary.json").read_text())
 
@@ -62,7 +67,7 @@ def _error(name: str) -> Callable:
     def read(run_dir: Path, formulation: str):
         s = _summary(run_dir)
         if s.get("status") != "ok":
-            return f"stopped ({s.get('status')})"
+            return _short(str(s.get("status")))
         return float(s["errors"][name])
     return read
 
@@ -85,7 +90,7 @@ def _stability(case: str) -> Callable:
         with open(run_dir / "stability.csv", newline="") as fh:
             row = next(r for r in csv.DictReader(fh) if r["case"] == case)
         if row["result"] != "finished":
-            return row["result"][:80]
+            return _short(row["result"])
         errors = dict(item.split("=") for item in row["errors"].split(";") if item)
         return float(errors["L1_rho"])
     return read

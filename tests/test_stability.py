@@ -47,6 +47,18 @@ def test_seed_energy_form_blast_loses_its_smoothing_lengths_and_the_energy_form_
     assert 0.0 < energy.errors["L1_rho"] < 0.5
 
 
+def test_the_energy_form_fires_no_guard_on_the_contacts(energy_results):
+    """1:100 and 1:1000 contacts (quick resolutions): no kick limit, no u floor, every H
+    converged (at the default resolutions too: docs/energy-form.md)."""
+    _, results = energy_results
+    contacts = [r for r in results if r.case.startswith("contact")]
+    assert [r.case for r in contacts] == ["contact100", "contact1000"]
+    for r in contacts:
+        assert r.finished, r.result
+        assert not any(r.guards.values()), r.guards
+        assert r.h_unconverged_steps == 0
+
+
 def test_outputs_have_a_row_per_case_and_formulation(energy_results):
     out, results = energy_results
     with open(out / "stability.csv", newline="") as fh:

@@ -357,7 +357,6 @@ def write_outputs(out: Path, results: list, quick: bool) -> None:
     (out / "stability.md").write_text("\n".join(lines) + "\n")
 
 
-
 def run_suite(cases: list, formulations: list, quick: bool, wall_limit: float, step_limit: int,
               out: Optional[Path] = None, quiet: bool = False) -> list:
     """Every case for every formulation, in order; writes the outputs when ``out`` is given."""
@@ -389,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--quick", action="store_true", help="tiny resolutions and end times (seconds per case)")
     parser.add_argument("--cases", metavar="LIST", help=f"comma-separated cases (default: all: {','.join(c.name for c in CASES)})")
     parser.add_argument("--formulations", metavar="LIST",
-                        help="comma-separated formulations or variants (default: all; variants: "
+                        help="comma-separated formulations or variants (default: every formulation; variants: "
                              + ", ".join(variants.VARIANTS) + ")")
     parser.add_argument("--wall-limit", type=float, default=900.0, metavar="S",
                         help="wall-clock seconds per run before it is stopped (default: %(default)s)")

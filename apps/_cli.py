@@ -612,7 +612,7 @@ def _resume_frames(directory: Path, count: int):
 
 def execute(scene: Scene, params: Parameters, args) -> int:
     """Run a validated scene; returns the exit status."""
-    from tisph import backend
+    from tisph import backend, engine as engines
     from tisph.atomic import atomic_write_text
     from tisph.integrator import InstabilityError
     from tisph.neighbours import GridError
@@ -622,6 +622,7 @@ def execute(scene: Scene, params: Parameters, args) -> int:
 
     check_gui(scene, params, args)
     wall0 = time.perf_counter()
+    built0 = engines.stats.built
     threads = params["run.threads"] or None
     backend.init(precision=params["run.precision"], threads=threads)
     formulations = ["standard", "energy"] if params["run.compare"] else [params["sph.formulation"]]
@@ -640,6 +641,10 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     except OSError as exc:
         raise BadInput(f"cannot create output directory {str(out)!r}: {exc.strerror}") from None
     ctx = RunContext(scene, params, out, runs)
+    # set-up before the first pass: initial state and engines (a new engine compiles during
+    # the initial passes and first step, which the step time then includes)
+    ctx.extra.setdefault("summary", {}).update(
+        startup_seconds=time.perf_counter() - wall0, engines_built=engines.stats.built - built0)
     if restart is not None:
         ctx.time = runs[0].sim.time
         ctx.output_index = last_output_index(params, ctx.time)

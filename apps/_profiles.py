@@ -13,15 +13,15 @@ def plot_profiles(path: Path, runs: list, reference, title: str) -> Path:
 
     ``runs``: list of (label, x, fields dict); ``reference``: (x, fields dict) or None.
     """
-    import matplotlib  # imported here: a second of start-up that runs without plots do not pay
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # imported here, and without pyplot (its start-up alone is half a second): runs without
+    # plots do not pay for matplotlib at all
+    from matplotlib.figure import Figure
 
     names = ["rho", "P", "v", "u"]
     if any("q" in fields for _, _, fields in runs):
         names.append("q")
-    fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.0 * len(names)), sharex=True)
+    fig = Figure(figsize=(7, 2.0 * len(names)))
+    axes = fig.subplots(len(names), 1, sharex=True)
     for ax, name in zip(axes, names):
         if reference is not None and name in reference[1]:
             ax.plot(reference[0], reference[1][name], "k--", lw=1.0, label="exact")
@@ -37,5 +37,4 @@ def plot_profiles(path: Path, runs: list, reference, title: str) -> Path:
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
     return path

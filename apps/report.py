@@ -2,14 +2,19 @@
 
     python -m tisph.apps.report [--out DIR] [--quick] [--scenes sod,contact,...]
         [--formulations standard,energy,...] [--rungs N,N,...] [--time wall|step]
-        [--in-process] [--resume] [--timeout S]
+        [--separate-processes] [--resume] [--timeout S]
 
 For each scene (sod, contact, square, and kh / blob where their modules exist) a resolution
-ladder of ``--n`` rungs runs for each formulation, by default each rung in its own process
-(``python -m tisph.apps.<scene> --formulation F --n N --out DIR/runs/<scene>/<F>/n<N>
---no-frames``, so every rung pays the same start-up and kernel compilation), with
-``--in-process`` through :func:`tisph.apps._cli.main` in this process.  ``standard+cond`` is
-standard SPH with the Price (2008) artificial conductivity (``sph.conductivity = 1``).
+ladder of ``--n`` rungs runs for each formulation, in this process through
+:func:`tisph.apps._cli.main` (the scene's command line: ``--formulation F --n N --out
+DIR/runs/<scene>/<F>/n<N> --no-frames``).  Before each rung a warm-up run of the same command
+with ``--max-steps 1`` compiles whatever the rung needs (tisph.engine shares compiled engines
+between the runs of a process), so the rung itself compiles nothing; the warm-up's wall time is
+reported as the rung's start-up (set-up, compilation when the engine is new, one step).
+``--separate-processes`` runs every rung in a process of its own instead, where the stepping
+time includes loading the kernels from Taichi's offline cache, or compiling them.
+``standard+cond`` is standard SPH with the Price (2008) artificial conductivity
+(``sph.conductivity = 1``).
 
 Error and wall time come from each run's summary.json.  The error of a scene (``ScenePlan.error``):
 
@@ -23,11 +28,14 @@ Error and wall time come from each run's summary.json.  The error of a scene (``
 
 Writes DIR/report.md (one table per scene, and which formulation has the lowest error at equal
 run time), DIR/report.csv (one row per scene, formulation and rung) and DIR/<scene>.png (error
-against run time, log-log, one curve per formulation).  The run time is the run's wall_seconds
-(start-up and kernel compilation included, which dominate small rungs) or, with ``--time step``,
-its stepping time alone.  ``--resume`` reuses finished rungs, so a second call only redraws.  Prints one progress line per rung with
-the ladder's elapsed time and an estimate of the time left.  ``--quick`` runs a ladder of tiny
-resolutions and end times (seconds per rung) that checks the machinery, not the physics.
+against run time, log-log, one curve per formulation).  The run time is the rung's stepping
+time (``--time step``, the default: the initial density and force passes and every step,
+without start-up, output or compilation) or its wall_seconds (``--time wall``: everything the
+run did).  A rung that steps for less than ``MEANINGFUL_SECONDS`` is marked: fixed per-step
+costs (kernel launches, Python) dominate it, not the numerics.  ``--resume`` reuses finished
+rungs, so a second call only redraws.  Prints one progress line per rung with the ladder's
+elapsed time and an estimate of the time left.  ``--quick`` runs a ladder of tiny resolutions
+and end times (under a second per rung) that checks the machinery, not the physics.
 """
 from __future__ import annotations
 
@@ -52,6 +60,9 @@ from . import _variants as variants
 log = logging.getLogger(__name__)
 
 KH_REFERENCE_TIME = 1.5
+MEANINGFUL_SECONDS = 0.5
+"""Stepping time under which a rung's run time says more about fixed per-step costs than about
+the numerics (the report marks such rungs)."""
 CONDUCTIVITY_VARIANT = "standard+cond"
 DEFAULT_FORMULATIONS = ("standard", "energy", "standard-gradh", "energy-seed", CONDUCTIVITY_VARIANT)
 
@@ -95,7 +106,7 @@ class ScenePlan:
     error: Optional[str]
     against: str
     t_end: Optional[float] = None
-    quick_t_end: float = 0.01
+    quick_t_end: float = 0.01  # long enough that the step count doubles along the quick ladder
     sets: tuple = ()
     quick_sets: tuple = ()
     figure: Optional[Callable] = None
@@ -108,18 +119,19 @@ class ScenePlan:
 
 
 PLANS = (
-    ScenePlan("sod", 1, (200, 400, 800, 1600), (32, 40, 48), "L1_rho",
-              "exact Riemann solution (Toro ch. 4), volume-weighted L1 of rho over [0.5, 1.5], t = 0.2"),
-    ScenePlan("contact", 1, (100, 200, 400, 800), (16, 20, 24), "max_dP",
-              "initial state: max |P/P0 - 1| at t = 1 (1:4 density jump)"),
-    ScenePlan("square", 2, (16, 24, 32, 48), (8, 12, 16), "rho_l1",
-              "initial state: mean |rho - rho_exact| at t = 2 (Saitoh & Makino 2013 square)"),
-    ScenePlan("kh", 2, (16, 24, 32, 48), (8, 12, 16), "rel_error_M_t1.5",
-              "McNally et al. 2012 converged amplitude: |M(1.5) / 0.148 - 1|", t_end=1.5,
+    ScenePlan("sod", 1, (200, 400, 800, 1600), (32, 64, 128), "L1_rho",
+              "exact Riemann solution (Toro ch. 4), volume-weighted L1 of rho over [0.5, 1.5], t = 0.2",
+              quick_t_end=0.02),
+    ScenePlan("contact", 1, (100, 200, 400, 800), (16, 32, 64), "max_dP",
+              "initial state: max |P/P0 - 1| at t = 1 (1:4 density jump)", quick_t_end=0.05),
+    ScenePlan("square", 2, (16, 24, 32, 48), (8, 16, 32), "rho_l1",
+              "initial state: mean |rho - rho_exact| at t = 2 (Saitoh & Makino 2013 square)", quick_t_end=0.05),
+    ScenePlan("kh", 2, (16, 24, 32, 48), (8, 16, 32), "rel_error_M_t1.5",
+              "McNally et al. 2012 converged amplitude: |M(1.5) / 0.148 - 1|", t_end=1.5, quick_t_end=0.05,
               figure=_kh_amplitude, figure_name="M(1.5)", optional=True),
-    ScenePlan("blob", 2, (16, 24, 32, 48), (10, 12, 14), None,
+    ScenePlan("blob", 2, (16, 24, 32, 48), (10, 14, 20), None,
               "finest rung: |f - f_finest| of the surviving cloud fraction at 2 tau_KH",
-              sets=("blob.t_end_tau=2.0",), quick_sets=("blob.t_end_tau=2.0",),
+              sets=("blob.t_end_tau=2.0",), quick_sets=("blob.t_end_tau=2.0",), quick_t_end=0.02,
               figure=_blob_fraction, figure_name="cloud fraction(2 tau_KH)",
               relative_to_finest=False, optional=True),
 )
@@ -152,6 +164,7 @@ class Rung:
     summary: dict = field(default_factory=dict)
     status: str = "pending"
     wall: float = math.nan
+    startup: float = math.nan  # wall seconds of the warm-up run (compilation where the engine was new)
     figure: Optional[float] = None
     finest_figure: Optional[float] = None
 
@@ -172,28 +185,49 @@ def rung_argv(rung: Rung, quick: bool) -> list:
     return argv
 
 
+def _run_in_process(scene_name: str, argv: list) -> tuple:
+    """(exit status or None, captured output, failure text or None) of one scene run here."""
+    from tisph.apps import _cli
+
+    scene = importlib.import_module(f"tisph.apps.{scene_name}").SCENE
+    buffer = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
+            return _cli.main(scene, argv), buffer.getvalue(), None
+    except Exception as exc:  # a crashing rung is a result of the report, not its end
+        return None, buffer.getvalue(), f"crashed: {type(exc).__name__}: {exc}"
+
+
+def warm_up(rung: Rung, quick: bool) -> None:
+    """One step of the rung's run, in this process and into a scratch directory, so that the rung
+    finds its engine compiled; its wall time is the rung's start-up."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="tisph-warmup-") as scratch:
+        argv = rung_argv(rung, quick)
+        argv[argv.index("--out") + 1] = scratch
+        t0 = time.perf_counter()
+        _run_in_process(rung.plan.scene, argv + ["--max-steps", "1"])
+        rung.startup = time.perf_counter() - t0
+
+
 def run_rung(rung: Rung, quick: bool, in_process: bool, timeout: float) -> None:
-    """Run one rung and read its summary.json; a failure is recorded in ``rung.status``."""
+    """Run one rung and read its summary.json; a failure is recorded in ``rung.status``.
+
+    In process, a warm-up run first compiles what the rung needs (:func:`warm_up`)."""
     argv = rung_argv(rung, quick)
     rung.out.mkdir(parents=True, exist_ok=True)
     summary_path = rung.out / "summary.json"
     if summary_path.exists():
         summary_path.unlink()
     log_path = rung.out / "log.txt"
+    if in_process:
+        warm_up(rung, quick)
     t0 = time.perf_counter()
     failure = None
     if in_process:
-        from tisph.apps import _cli
-
-        scene = importlib.import_module(f"tisph.apps.{rung.plan.scene}").SCENE
-        buffer = io.StringIO()
-        try:
-            with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(buffer):
-                code = _cli.main(scene, argv)
-        except Exception as exc:  # a crashing rung is a result of the report, not its end
-            code = None
-            failure = f"crashed: {type(exc).__name__}: {exc}"
-        log_path.write_text(buffer.getvalue())
+        code, output, failure = _run_in_process(rung.plan.scene, argv)
+        log_path.write_text(output)
     else:
         cmd = [sys.executable, "-m", f"tisph.apps.{rung.plan.scene}"] + argv
         try:
@@ -239,7 +273,8 @@ def load_previous(rung: Rung) -> bool:
 # -- results -------------------------------------------------------------------------------
 
 def step_seconds(rung: Rung) -> float:
-    """Seconds the rung spent stepping (initialise included), without start-up and output."""
+    """Seconds the rung spent stepping (initialise included), without start-up and output
+    (and without compilation, which the warm-up run did)."""
     run = ((rung.summary or {}).get("runs") or {}).get(variants.base(rung.formulation), {})
     value = run.get("step_seconds")
     return float(value) if value is not None else math.nan
@@ -334,7 +369,7 @@ def equal_time_winner(points: dict) -> dict:
 
 
 CSV_FIELDS = ("scene", "formulation", "rung", "n", "n_particles", "steps", "t_reached", "wall_seconds",
-              "step_seconds", "status", "error_name", "error", "figure", "vs_finest", "errors",
+              "step_seconds", "startup_seconds", "status", "error_name", "error", "figure", "vs_finest", "errors",
               "energy_drift", "momentum_drift")
 
 
@@ -348,7 +383,7 @@ def rung_row(rung: Rung) -> dict:
         "scene": rung.plan.scene, "formulation": rung.formulation, "rung": rung.index, "n": rung.n,
         "n_particles": s.get("n_particles"), "steps": steps if not isinstance(steps, dict) else None,
         "t_reached": s.get("t_end"), "wall_seconds": rung.wall, "step_seconds": run.get("step_seconds"),
-        "status": rung.status, "error_name": rung.plan.error_label(), "error": rung_error(rung),
+        "startup_seconds": rung.startup if math.isfinite(rung.startup) else None, "status": rung.status, "error_name": rung.plan.error_label(), "error": rung_error(rung),
         "figure": rung.figure, "vs_finest": vs_finest(rung) if rung.plan.figure else None,
         "errors": ";".join(f"{k}={v:.6g}" for k, v in errors.items() if isinstance(v, (int, float))),
         "energy_drift": cons.get("energy"), "momentum_drift": cons.get("momentum"),
@@ -369,7 +404,7 @@ def _fmt(value, spec=".3g") -> str:
     return format(value, spec) if isinstance(value, (int, float)) else str(value)
 
 
-def write_plot(path: Path, plan: ScenePlan, rungs: list, formulations: list, basis: str = "wall") -> bool:
+def write_plot(path: Path, plan: ScenePlan, rungs: list, formulations: list, basis: str = "step") -> bool:
     """Log-log error against wall time, one curve per formulation; False when nothing to plot."""
     import matplotlib
 
@@ -393,7 +428,7 @@ def write_plot(path: Path, plan: ScenePlan, rungs: list, formulations: list, bas
     if not plotted:
         plt.close(fig)
         return False
-    ax.set_xlabel("wall time per run [s]" if basis == "wall" else "stepping time per run [s]")
+    ax.set_xlabel("wall time per run [s]" if basis == "wall" else "stepping time per run [s], compilation excluded")
     ax.set_ylabel(plan.error_label())
     ax.set_title(f"{plan.scene}: error against run time (labels: n)", fontsize=10)
     ax.grid(alpha=0.3, which="both")
@@ -414,15 +449,21 @@ def write_markdown(path: Path, plans: list, rungs: list, formulations: list, set
              f"{settings['load_end']} at the end (wall times on a shared machine are noisy).",
              f"Total wall time {settings['elapsed']:.0f} s.  "
              + "".join(f"`{f}` is {variants.VARIANTS[f][2]}.  " for f in formulations if f in variants.VARIANTS)
-             + "wall s: the run's wall_seconds (start-up, "
-             "kernel compilation, stepping, evaluation); step s: stepping alone.  Curves and the "
-             f"equal-time comparison use {settings.get('time', 'wall')} time.", ""]
+             + ("start-up s: the warm-up run before the rung (set-up, compilation where the engine "
+                "was new, one step); wall s: the rung's wall_seconds (set-up, stepping, evaluation, "
+                "no compilation); step s: the initial passes and the steps alone.  "
+                if settings["in_process"] else
+                "wall s: the run's wall_seconds (start-up, kernel compilation, stepping, evaluation); "
+                "step s: the initial passes and the steps, with the kernels' compilation or loading.  ")
+             + f"Curves and the equal-time comparison use {settings.get('time', 'step')} time.  "
+             f"A step time marked * is under {MEANINGFUL_SECONDS:g} s: fixed per-step costs (kernel "
+             "launches, Python) dominate it, not the numerics.", ""]
     verdicts = {}
     for plan in plans:
         mine = [r for r in rungs if r.plan is plan]
         lines += [f"## {plan.scene}", "", f"Error: {plan.error_label()} against the {plan.against}.", ""]
-        header = "| formulation | n | particles | steps | wall s | step s |"
-        rule = "|---|---:|---:|---:|---:|---:|"
+        header = "| formulation | n | particles | steps | start-up s | wall s | step s |"
+        rule = "|---|---:|---:|---:|---:|---:|---:|"
         if plan.error is not None:
             header += f" {plan.error} |"
             rule += "---:|"
@@ -434,19 +475,26 @@ def write_markdown(path: Path, plans: list, rungs: list, formulations: list, set
         lines += [header, rule]
         for r in mine:
             row = rung_row(r)
+            step = step_seconds(r)
+            mark = "*" if math.isfinite(step) and step < MEANINGFUL_SECONDS else ""
             text = (f"| {r.formulation} | {r.n} | {_fmt(row['n_particles'], 'd')} | {_fmt(row['steps'], 'd')} "
-                    f"| {_fmt(r.wall, '.1f')} | {_fmt(step_seconds(r), '.1f')} |")
+                    f"| {_fmt(r.startup, '.2f')} | {_fmt(r.wall, '.2f')} | {_fmt(step, '.3f')}{mark} |")
             if plan.error is not None:
                 text += f" {_fmt(rung_error(r), '.4g')} |"
             if plan.figure is not None:
                 text += f" {_fmt(r.figure, '.4g')} | {_fmt(vs_finest(r), '.3g')} |"
             text += f" {r.status} |"
             lines.append(text)
-        basis = settings.get("time", "wall")
+        basis = settings.get("time", "step")
         verdict = equal_time_winner({f: [(run_time(r, basis), rung_error(r)) for r in mine if r.formulation == f]
                                      for f in formulations})
         verdicts[plan.scene] = verdict
         lines.append("")
+        startup = {f: t for (scene, f), t in settings.get("ladder_startup", {}).items() if scene == plan.scene}
+        if startup:
+            lines += ["Start-up before each ladder (one step of its largest rung, compiling the engines "
+                      "the ladder uses unless an earlier ladder left them): "
+                      + ", ".join(f"{f} {t:.2f} s" for f, t in startup.items()) + ".", ""]
         if verdict["winner"]:
             detail = ", ".join(f"{k} {v:.3g}" for k, v in sorted(verdict["errors"].items(), key=lambda kv: kv[1]))
             how = ("log-log interpolation inside the common range" if verdict["method"] == "interpolated"
@@ -529,11 +577,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--formulations", metavar="LIST",
                         help=f"comma-separated formulations (default: {','.join(DEFAULT_FORMULATIONS)})")
     parser.add_argument("--rungs", metavar="LIST", help="comma-separated --n values for every scene (overrides the ladders)")
-    parser.add_argument("--in-process", action="store_true", help="run the rungs in this process")
+    parser.add_argument("--separate-processes", action="store_true",
+                        help="run every rung in a process of its own (its stepping time then includes loading "
+                             "or compiling the kernels)")
+    parser.add_argument("--in-process", action="store_true", help="run the rungs in this process (the default)")
     parser.add_argument("--resume", action="store_true", help="keep rungs whose summary.json is already there")
     parser.add_argument("--timeout", type=float, default=3600.0, metavar="S", help="seconds per rung (default: %(default)s)")
-    parser.add_argument("--time", choices=("wall", "step"), default="wall",
-                        help="run time of the curves: the run's wall time or its stepping time alone (default: %(default)s)")
+    parser.add_argument("--time", choices=("wall", "step"), default="step",
+                        help="run time of the curves: the rung's stepping time, compilation excluded, or its "
+                             "whole wall time (default: %(default)s)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
@@ -560,14 +612,25 @@ def run_report(args) -> dict:
         for f in formulations:
             for k, n in enumerate(ladder):
                 rungs.append(Rung(plan, f, n, k, out / "runs" / plan.scene / f / f"n{n}"))
-    settings = {"quick": args.quick, "in_process": args.in_process, "cpus": os.cpu_count(),
+    if args.separate_processes and args.in_process:
+        raise ValueError("--separate-processes and --in-process exclude each other")
+    in_process = not args.separate_processes
+    settings = {"quick": args.quick, "in_process": in_process, "cpus": os.cpu_count(),
                 "load_start": _load_average(), "time": args.time}
     progress = LadderProgress(rungs, args.quiet)
     t0 = time.perf_counter()
+    ladder_startup = {}
     for rung in rungs:
         if not (args.resume and load_previous(rung)):
-            run_rung(rung, args.quick, args.in_process, args.timeout)
+            ladder = (rung.plan.scene, rung.formulation)
+            if in_process and ladder not in ladder_startup:
+                # one step of the largest rung first: its engine then holds every rung of the ladder
+                largest = max((r for r in rungs if (r.plan.scene, r.formulation) == ladder), key=lambda r: r.n)
+                warm_up(largest, args.quick)
+                ladder_startup[ladder] = largest.startup
+            run_rung(rung, args.quick, in_process, args.timeout)
         progress.report(rung)
+    settings["ladder_startup"] = ladder_startup
     settings["elapsed"] = time.perf_counter() - t0
     settings["load_end"] = _load_average()
     attach_finest(rungs)

@@ -216,7 +216,7 @@ def _sync_phases(sim) -> None:
 
     sim.grid.build = synced(sim.grid.build)
     sim.grid.update_reach = synced(sim.grid.update_reach)
-    sim._force_pass = synced(sim._force_pass)
+    sim.engine.force_pass = synced(sim.engine.force_pass)
     sim.integrator.kick_drift = synced(sim.integrator.kick_drift)
 
 
@@ -326,10 +326,10 @@ def run_worker(cfg: dict) -> dict:
         tracked = Simulation(final, sim_config, track_candidates=True)
         tracked.initialise()
         tracked.grid.reset_candidates()
-        tracked._force_pass()
+        tracked.engine.force_pass()
         ti.sync()
-        cand = int(tracked.grid.candidates.to_numpy().sum())
-        hits = int(tracked.grid.interactions.to_numpy().sum())
+        cand = int(tracked.grid.candidates.to_numpy()[:n].sum())
+        hits = int(tracked.grid.interactions.to_numpy()[:n].sum())
         out["pairs_per_gather"] = hits
         out["pairs_per_particle"] = hits / n
         out["candidates_per_pair"] = cand / max(hits, 1)

@@ -100,11 +100,11 @@ def test_nan_in_the_state_stops_the_run_naming_particle_step_and_time():
     good = lattice_state(1, 32)
     sim = Simulation(good, SimConfig(formulation="standard"))
     sim.step()
-    u = sim.store.u.to_numpy()
-    ids = sim.store.ids.to_numpy()
+    u = sim.store.arrays(("u",))["u"]
+    ids = sim.store.arrays(("ids",))["ids"]
     u[np.flatnonzero(ids == 1)[0]] = np.nan  # it spreads to neighbours, 1 stays the lowest id
-    sim.store.u.from_numpy(u)
-    sim.store.up.from_numpy(u)
+    sim.store.put("u", u)
+    sim.store.put("up", u)
     with pytest.raises(InstabilityError, match=r"unstable at step 2, t = .*: particle 1: u = nan"):
         sim.step()
 
@@ -123,7 +123,8 @@ def test_u_floor_guard_holds_u_at_the_floor():
     from tisph.particles import ParticleStore
 
     store = ParticleStore(4, 1)
-    leapfrog = Leapfrog(store, cfl=0.3, acc_cfl=0.3, u_floor=1.5e-11, guard=True, box=(1.0,))
+    store.resize(4, (1.0,))
+    leapfrog = Leapfrog(store, cfl=0.3, acc_cfl=0.3, u_floor=1.5e-11, guard=True)
     store.u.from_numpy(np.full(4, 1e-30))
     store.udot.from_numpy(np.full(4, -1.0))
     store.h.from_numpy(np.full(4, 0.1))
@@ -143,9 +144,9 @@ def _partial_h_run(formulation, dim, per_side, iterate_all):
     sim.integrator.kick_drift(sim.timestep(), 1, 0.0)  # no history: the div v predictor
     sim._neighbours()
     sim._density()
-    rho_iterated = sim.store.rho.to_numpy().copy()
-    residual, _, summed = sim._density_pass(1, 0, sim.config.h_tol)  # every particle, final H
-    return sim, rho_iterated, sim.store.rho.to_numpy(), residual, summed
+    rho_iterated = sim.store.arrays(("rho",))["rho"].copy()
+    residual, _, summed = sim.engine.density_pass(1, 0, sim.config.h_tol)  # every particle, final H
+    return sim, rho_iterated, sim.store.arrays(("rho",))["rho"], residual, summed
 
 
 @pytest.mark.parametrize("formulation", ["energy-seed", "standard"])

@@ -52,7 +52,7 @@ def single2d():
 @pytest.mark.parametrize("position", [(0.5, 0.5), (0.02, 0.97)])
 def test_one_particle_image_integrates_to_its_mass(single2d, position):
     sim, renderer = single2d
-    sim.store.x.from_numpy(np.array([position]))
+    sim.store.put("x", np.array([position]))
     sim.grid.build()
     img = renderer.render("density", 64)  # H = 0.2 spans 12.8 pixels
     assert img.shape == (64, 64)
@@ -63,7 +63,7 @@ def test_one_particle_image_integrates_to_its_mass(single2d, position):
 
 def test_rows_are_y_and_the_peak_sits_on_the_particle(single2d):
     sim, renderer = single2d
-    sim.store.x.from_numpy(np.array([[0.31, 0.72]]))
+    sim.store.put("x", np.array([[0.31, 0.72]]))
     sim.grid.build()
     img = renderer.render("density", (40, 20))  # non-square pixels: 40 across, 20 up
     row, col = np.unravel_index(np.argmax(img), img.shape)

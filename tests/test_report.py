@@ -32,13 +32,14 @@ def test_without_overlap_the_power_law_fits_are_compared_at_the_mean_time():
     assert report.equal_time_winner({"a": [(1.0, 0.1)]})["winner"] is None
 
 
-def test_quick_report_has_a_row_per_scene_formulation_and_rung(tmp_path, capsys):
-    scenes, formulations = ["sod", "square"], ["standard", "energy"]
-    code = report.main(["--quick", "--in-process", "--out", str(tmp_path), "--scenes", ",".join(scenes),
-                        "--formulations", ",".join(formulations)])
+def test_quick_report_has_a_row_per_scene_formulation_and_rung_and_its_time_grows_with_n(tmp_path, capsys):
+    scenes = [p.scene for p in report.available_plans()]
+    formulations = ["standard", "energy"]
+    code = report.main(["--quick", "--out", str(tmp_path), "--formulations", ",".join(formulations)])
     assert code == 0
+    total = 3 * len(scenes) * len(formulations)
     progress = [line for line in capsys.readouterr().out.splitlines() if line.startswith("[")]
-    assert len(progress) == 12 and progress[-1].startswith("[ 12/12]")
+    assert len(progress) == total and progress[-1].startswith(f"[{total:3d}/{total}]")
     with open(tmp_path / "report.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     keys = sorted((r["scene"], r["formulation"], int(r["n"])) for r in rows)
@@ -47,15 +48,29 @@ def test_quick_report_has_a_row_per_scene_formulation_and_rung(tmp_path, capsys)
     assert keys == expected
     for r in rows:
         assert r["status"] == "ok"
-        assert 0.0 < float(r["error"]) < 1.0
+        if r["error"]:  # the finest blob rung is its own reference: no error of its own
+            assert 0.0 <= float(r["error"]) < 1.0
         assert float(r["wall_seconds"]) > 0.0
+        assert float(r["startup_seconds"]) > 0.0
         assert float(r["momentum_drift"]) < 1e-12
+    # the plotted time (stepping, compilation excluded) grows along every ladder
+    for scene in scenes:
+        for f in formulations:
+            ladder = sorted((int(r["n"]), float(r["step_seconds"])) for r in rows
+                            if r["scene"] == scene and r["formulation"] == f)
+            times = [t for _, t in ladder]
+            assert all(b > a for a, b in zip(times, times[1:])), f"{scene} {f}: step seconds {ladder}"
     text = (tmp_path / "report.md").read_text()
     table_rows = [line for line in text.splitlines() if line.startswith("| standard |")
                   or line.startswith("| energy |")]
-    assert len(table_rows) == 12
-    assert text.count("Lowest error at equal wall time") == 2
+    assert len(table_rows) == total
+    sections = {part.split("\n", 1)[0]: part for part in text.split("\n## ")[1:]}
+    assert sorted(sections) == sorted(scenes)
+    for scene in ("sod", "contact", "square"):  # kh and blob have no error figure at the quick t_end
+        assert "Lowest error at equal step time" in sections[scene]
     for scene in scenes:
+        assert "Start-up before each ladder" in sections[scene]
+    for scene in ("sod", "square"):
         assert (tmp_path / f"{scene}.png").stat().st_size > 1000
 
 

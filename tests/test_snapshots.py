@@ -101,8 +101,8 @@ def test_swiftsimio_loads_2d_and_3d_run_snapshots(run2d, tmp_path):
         assert np.array_equal(data.gas.velocities.value[:, :sim.dim], state.v)
         assert np.array_equal(data.gas.internal_energies.value, state.u)
         assert np.array_equal(data.gas.particle_ids.value, state.ids)
-        assert np.array_equal(data.gas.densities.value, sim.store.rho.to_numpy())
-        assert np.array_equal(data.gas.pressures.value, sim.store.P.to_numpy())
+        assert np.array_equal(data.gas.densities.value, sim.store.arrays(("rho",))["rho"])
+        assert np.array_equal(data.gas.pressures.value, sim.store.arrays(("P",))["P"])
         np.testing.assert_allclose(data.gas.smoothing_lengths.value * io.kernel_gamma(kernel, sim.dim), state.h,
                                    rtol=1e-15)
 

@@ -21,18 +21,18 @@ def test_alpha_decays_to_alpha_min_as_the_backward_euler_update_says():
                        alpha_switch=True, alpha_min=0.05, alpha_decay=0.2)
     sim = Simulation(state, config)
     sim.initialise()
-    np.testing.assert_array_equal(sim.store.alpha.to_numpy(), np.full(sim.n, 0.05))
-    sim.store.alpha.from_numpy(np.full(sim.n, 1.5))
+    np.testing.assert_array_equal(sim.store.arrays(("alpha",))["alpha"], np.full(sim.n, 0.05))
+    sim.store.put("alpha", np.full(sim.n, 1.5))
     dt = 0.5 * sim.timestep()
     for _ in range(30):
         sim.step(dt)
-    H = sim.store.h.to_numpy()  # the solved support (uniform on the lattice, ~ the initial one)
+    H = sim.store.arrays(("h",))["h"]  # the solved support (uniform on the lattice, ~ the initial one)
     np.testing.assert_allclose(H, H[0], rtol=1e-12)
     assert H[0] == pytest.approx(state.h[0], rel=0.05)
     c = np.sqrt(config.gamma * (config.gamma - 1.0) * 1.5)
     rate = 0.2 * c / (0.5 * H[0])
     expected = 0.05 + (1.5 - 0.05) / (1.0 + dt * rate) ** 30
-    alpha = sim.store.alpha.to_numpy()
+    alpha = sim.store.arrays(("alpha",))["alpha"]
     assert 0.1 < expected - 0.05 < 1.0  # decayed part of the way: the test sees the rate
     np.testing.assert_allclose(alpha, expected, rtol=1e-9)
 
@@ -84,8 +84,8 @@ def test_restart_with_the_switch_is_bitwise(tmp_path):
     sa, sb = a.store_state(), b.store_state()
     for name in STATE_FIELDS:
         assert np.array_equal(getattr(sa, name), getattr(sb, name)), name
-    assert np.array_equal(a.store.alpha.to_numpy(), b.store.alpha.to_numpy())
-    assert a.store.alpha.to_numpy().min() < 0.2  # the switch is doing something here
+    assert np.array_equal(a.store.arrays(("alpha",))["alpha"], b.store.arrays(("alpha",))["alpha"])
+    assert a.store.arrays(("alpha",))["alpha"].min() < 0.2  # the switch is doing something here
 
 
 def test_bad_switch_values_are_one_line_errors(tmp_path, capsys):

@@ -5,6 +5,7 @@ Precision is a single setting: ``ti.init(default_fp=...)`` is set to match, beca
 """
 from __future__ import annotations
 
+import atexit
 import logging
 import os
 from dataclasses import dataclass
@@ -63,6 +64,9 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
     if threads is not None and arch == "cpu":
         kwargs["cpu_max_num_threads"] = threads
     ti.init(**kwargs)
+    # Taichi writes its offline cache when the program is torn down, which interpreter exit does
+    # not guarantee while compiled engines are still referenced (tisph.engine keeps them)
+    atexit.register(ti.reset)
     _active = config
     log.info("taichi initialised: %s", config)
     return config

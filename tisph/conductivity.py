@@ -24,10 +24,15 @@ class PriceConductivity:
     """The conductivity term with coefficient ``alpha_u`` (Price 2008 takes alpha_u = 1)."""
 
     def __init__(self, store: ParticleStore, alpha_u: float):
+        self.store = store
+        self.configure(alpha_u)
+
+    def configure(self, alpha_u: float) -> None:
+        """Set alpha_u (a run constant of the store: the compiled term serves any value)."""
         if not alpha_u > 0:
             raise ValueError(f"conductivity alpha_u must be > 0 when switched on, got {alpha_u}")
-        self.store = store
         self.alpha_u = float(alpha_u)
+        self.store.set_constants(alpha_u=self.alpha_u)
 
     @ti.func
     def pair(self, i, j, dx, r, grad):
@@ -35,5 +40,5 @@ class PriceConductivity:
         st = self.store
         rho_ij = 0.5 * (st.rho[i] + st.rho[j])
         vsig = ti.sqrt(ti.abs(st.P[i] - st.P[j]) / rho_ij)
-        return (ti.static(self.alpha_u) * st.m[j] / rho_ij * vsig * (st.up[i] - st.up[j])
+        return (st.constant("alpha_u") * st.m[j] / rho_ij * vsig * (st.up[i] - st.up[j])
                 * grad.dot(dx) / r)

@@ -36,19 +36,28 @@ class InstabilityError(RuntimeError):
 
 @ti.data_oriented
 class Leapfrog:
-    def __init__(self, store: ParticleStore, *, cfl: float, acc_cfl: float, u_floor: float,
-                 guard: bool, box):
+    """The integrator of one store.  ``guard`` is compiled in; the time-step factors and the
+    energy floor are run constants of the store, set by :meth:`configure`, so one compiled
+    integrator serves any run."""
+
+    def __init__(self, store: ParticleStore, *, cfl: float = 0.3, acc_cfl: float = 0.3,
+                 u_floor: float = 0.0, guard: bool = True, serial: Optional[bool] = None):
         self.store = store
         self.dim = store.dim
-        self.n = store.n
+        self.guard = bool(guard)
+        self.guard_count = ti.field(ti.i64, len(GUARD_NAMES))
+        self._big = 1e300 if store.real == ti.f64 else 1e30
+        # small runs: serial loops launch faster (compiled in)
+        self.serial = backend.serial_loops(store.capacity) if serial is None else bool(serial)
+        self.configure(cfl=cfl, acc_cfl=acc_cfl, u_floor=u_floor)
+
+    def configure(self, *, cfl: float, acc_cfl: float, u_floor: float) -> None:
+        """Set the CFL and acceleration factors and the energy floor, and zero the guard counters."""
         self.cfl = float(cfl)
         self.acc_cfl = float(acc_cfl)
         self.u_floor = float(u_floor)
-        self.guard = bool(guard)
-        self.box = tuple(float(b) for b in box)
-        self.guard_count = ti.field(ti.i64, len(GUARD_NAMES))
-        self._big = 1e300 if store.real == ti.f64 else 1e30
-        self.serial = backend.serial_loops(self.n)  # small runs: serial loops launch faster
+        self.store.set_constants(cfl=self.cfl, acc_cfl=self.acc_cfl, u_floor=self.u_floor)
+        self._reset_guards()
 
     @ti.func
     def _guarded(self, u_old, du):
@@ -58,7 +67,7 @@ class Leapfrog:
             if u_new < lim:
                 u_new = lim
                 ti.atomic_add(self.guard_count[0], 1)
-            floor = ti.cast(self.u_floor, self.store.real)
+            floor = self.store.constant("u_floor")
             if u_new < floor:
                 u_new = floor
                 ti.atomic_add(self.guard_count[1], 1)
@@ -78,12 +87,12 @@ class Leapfrog:
         """
         st = self.store
         ti.loop_config(serialize=self.serial)
-        for i in range(self.n):
+        for i in range(st.size()):
             v = st.v[i] + st.acc[i] * (0.5 * dt)
             u = self._guarded(st.u[i], st.udot[i] * (0.5 * dt))
             x = st.x[i] + v * dt
             for k in ti.static(range(self.dim)):
-                L = ti.static(self.box[k])
+                L = st.box_length[None][k]
                 x[k] -= L * ti.floor(x[k] / L)
             st.x[i] = x
             st.v[i] = v
@@ -113,7 +122,7 @@ class Leapfrog:
         dt_next = ti.cast(self._big, ti.f64)
         bad = ti.i64(_NOT_FOUND)
         ti.loop_config(serialize=self.serial)
-        for i in range(self.n):
+        for i in range(st.size()):
             v = st.v[i] + st.acc[i] * half_dt
             u = self._guarded(st.u[i], st.udot[i] * half_dt)
             st.v[i] = v
@@ -126,10 +135,10 @@ class Leapfrog:
             if not ok:
                 ti.atomic_min(bad, st.ids[i])
             hc = 0.5 * st.h[i]
-            dt_i = ti.static(self.cfl) * hc / st.vsig[i]
+            dt_i = st.constant("cfl") * hc / st.vsig[i]
             a = st.acc[i].norm()
             if a > 0.0:
-                dt_i = ti.min(dt_i, ti.static(self.acc_cfl) * ti.sqrt(hc / a))
+                dt_i = ti.min(dt_i, st.constant("acc_cfl") * ti.sqrt(hc / a))
             ti.atomic_min(dt_next, ti.cast(dt_i, ti.f64))
         total = ti.i64(0)
         for g in ti.static(range(len(GUARD_NAMES))):
@@ -146,7 +155,7 @@ class Leapfrog:
 
     @ti.kernel
     def _reset_guards(self):
-        for g in range(len(GUARD_NAMES)):
+        for g in ti.static(range(len(GUARD_NAMES))):
             self.guard_count[g] = 0
 
     def reset_guards(self) -> None:
@@ -158,11 +167,11 @@ class Leapfrog:
 
     def report_bad(self, bad_id: int, step: int, time: float) -> None:
         """Raise InstabilityError naming step, time and the particle ``bad_id`` and what is wrong."""
-        ids = self.store.ids.to_numpy()
-        k = int(np.flatnonzero(ids == bad_id)[0])
-        u = float(self.store.u.to_numpy()[k])
-        x = self.store.x.to_numpy()[k]
-        v = self.store.v.to_numpy()[k]
+        a = self.store.arrays(("ids", "u", "x", "v"))
+        k = int(np.flatnonzero(a["ids"] == bad_id)[0])
+        u = float(a["u"][k])
+        x = a["x"][k]
+        v = a["v"][k]
         if not math.isfinite(u):
             what = f"u = {u!r}"
         elif u <= 0.0:

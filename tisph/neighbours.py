@@ -46,71 +46,91 @@ class NeighbourGrid:
     cells are widened, never overflowed.
     """
 
-    def __init__(self, store: ParticleStore, box, *, cell_fraction: float = 1.0,
+    def __init__(self, store: ParticleStore, box=None, *, cell_fraction: float = 1.0,
                  max_cells: Optional[int] = None, track_candidates: bool = False,
-                 carry=((), (), ()), resize_interval: int = 16):
+                 carry=((), (), ()), resize_interval: int = 16, serial: Optional[bool] = None):
         self.store = store
         self.dim = store.dim
-        self.n = store.n
-        self.box = tuple(float(b) for b in box)
-        if len(self.box) != self.dim or min(self.box) <= 0:
-            raise ValueError(f"box {box} does not fit a {self.dim}D run")
+        if box is not None:
+            box = tuple(float(b) for b in box)
+            if len(box) != self.dim or min(box) <= 0:
+                raise ValueError(f"box {list(box)} does not fit a {self.dim}D run")
+            store.resize(store.n, box)
         if cell_fraction <= 0:
             raise ValueError(f"cell_fraction must be positive, got {cell_fraction}")
         self.cell_fraction = float(cell_fraction)
-        self.capacity = int(max_cells or self.n + 64)
+        self._max_cells = None if max_cells is None else int(max_cells)
+        allocated = int(max_cells or store.capacity + 64)
         real = store.real
         d = self.dim
-        self.cell_key = ti.field(ti.i32, self.n)
-        self.order = ti.field(ti.i32, self.n)
-        self.cell_count = ti.field(ti.i32, self.capacity)
-        self.cell_start = ti.field(ti.i32, self.capacity + 1)
-        self.cell_hmax = ti.field(real, self.capacity)
-        self.cell_reach = ti.field(real, self.capacity)
+        slots = store.capacity
+        self.cell_key = ti.field(ti.i32, slots)
+        self.order = ti.field(ti.i32, slots)
+        self.cell_count = ti.field(ti.i32, allocated)
+        self.cell_start = ti.field(ti.i32, allocated + 1)
+        self.cell_hmax = ti.field(real, allocated)
+        self.cell_reach = ti.field(real, allocated)
         self.ncell = ti.Vector.field(d, ti.i32, ())
         self.width = ti.Vector.field(d, real, ())
-        self.h_extrema = ti.field(real, 2)  # min, max
         self.h_hist = ti.field(ti.i32, _HIST_BINS)
         self.track_candidates = track_candidates
-        self.serial = backend.serial_loops(self.n)  # light loops serial for small runs
-        self.candidates = ti.field(ti.i64, self.n) if track_candidates else None
-        self.interactions = ti.field(ti.i64, self.n) if track_candidates else None
+        # light loops serial for small runs (compiled in: an engine serves one side of the threshold)
+        self.serial = backend.serial_loops(slots) if serial is None else bool(serial)
+        self.candidates = ti.field(ti.i64, slots) if track_candidates else None
+        self.interactions = ti.field(ti.i64, slots) if track_candidates else None
         self._big = 1e300 if real == ti.f64 else 1e30
-        self.n_cells = 1
-        self.shape = (1,) * d
-        self.rebuilds = 0
         self.resize_interval = max(1, int(resize_interval))
         self.carry_vectors, self.carry_scalars, self.carry_ints = (tuple(c) for c in carry)
         # one staging buffer per carried field: the reorder is then two parallel loops over all
         # fields together (a parallel loop costs tens of microseconds to launch on the CPU)
         self.staging_vectors = tuple(ti.Vector.field(f.n, f.dtype, f.shape) for f in self.carry_vectors)
         self.staging_scalars = tuple(ti.field(f.dtype, f.shape) for f in self.carry_scalars + self.carry_ints)
+        self.reset()
+
+    @property
+    def n(self) -> int:
+        return self.store.n
+
+    @property
+    def box(self) -> tuple:
+        return self.store.box
+
+    @property
+    def capacity(self) -> int:
+        """The most cells the grid may use for the current particle count (default N + 64)."""
+        return self._max_cells if self._max_cells is not None else self.store.n + 64
+
+    def reset(self) -> None:
+        """Forget the cell layout and build count: the next :meth:`build` chooses cells afresh."""
+        self.n_cells = 1
+        self.shape = (1,) * self.dim
+        self.rebuilds = 0
 
     # -- choosing the cell width ----------------------------------------------------------
     @ti.kernel
-    def _h_stats(self):
-        self.h_extrema[0] = self._big
-        self.h_extrema[1] = 0.0
+    def _h_stats(self) -> (ti.f64, ti.f64):
+        lo = ti.cast(self._big, ti.f64)
+        hi = ti.cast(0.0, ti.f64)
         ti.loop_config(serialize=self.serial)
-        for i in range(self.n):
-            ti.atomic_min(self.h_extrema[0], self.store.h[i])
-            ti.atomic_max(self.h_extrema[1], self.store.h[i])
+        for i in range(self.store.size()):
+            ti.atomic_min(lo, ti.cast(self.store.h[i], ti.f64))
+            ti.atomic_max(hi, ti.cast(self.store.h[i], ti.f64))
+        return lo, hi
 
     @ti.kernel
     def _h_histogram(self, log_hmin: ti.f64, inv_bin: ti.f64):
         for b in range(_HIST_BINS):
             self.h_hist[b] = 0
         ti.loop_config(serialize=self.serial)
-        for i in range(self.n):
+        for i in range(self.store.size()):
             b = ti.cast((ti.log(ti.cast(self.store.h[i], ti.f64)) - log_hmin) * inv_bin, ti.i32)
             b = ti.min(ti.max(b, 0), _HIST_BINS - 1)
             ti.atomic_add(self.h_hist[b], 1)
 
     def support_range(self) -> tuple:
         """(min H, max H) over all particles."""
-        self._h_stats()
-        ext = self.h_extrema.to_numpy()
-        return float(ext[0]), float(ext[1])
+        lo, hi = self._h_stats()
+        return float(lo), float(hi)
 
     def choose_cells(self) -> None:
         """Set the cell width from the median support radius; check the supports fit the box."""
@@ -140,11 +160,17 @@ class NeighbourGrid:
             log.debug("grid %s cells (width %.4g, median H %.4g)", shape, width, h_median)
         self._set_shape(shape)
 
+    @ti.kernel
+    def _set_cells(self, shape: ti.types.ndarray(dtype=ti.i32, ndim=1), width: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+        for k in ti.static(range(self.dim)):
+            self.ncell[None][k] = shape[k]
+            self.width[None][k] = ti.cast(width[k], self.store.real)
+
     def _set_shape(self, shape) -> None:
         self.shape = tuple(int(s) for s in shape)
         self.n_cells = int(np.prod(self.shape))
-        self.ncell[None] = self.shape
-        self.width[None] = [L / s for L, s in zip(self.box, self.shape)]
+        self._set_cells(np.array(self.shape, dtype=np.int32),
+                        np.array([L / s for L, s in zip(self.box, self.shape)], dtype=np.float64))
 
     def schedule_state(self) -> dict:
         """The grid shape and build counter, which fix when and how the next builds re-choose
@@ -169,7 +195,7 @@ class NeighbourGrid:
         """Position wrapped into [0, box)."""
         y = x
         for k in ti.static(range(self.dim)):
-            L = ti.static(self.box[k])
+            L = self.store.box_length[None][k]
             y[k] = x[k] - L * ti.floor(x[k] / L)
             if y[k] >= L:  # x a hair below 0 rounds to L
                 y[k] -= L
@@ -180,7 +206,7 @@ class NeighbourGrid:
         """Minimum-image separation vector in the periodic box."""
         y = dx
         for k in ti.static(range(self.dim)):
-            L = ti.static(self.box[k])
+            L = self.store.box_length[None][k]
             y[k] = dx[k] - L * ti.round(dx[k] / L)
         return y
 
@@ -239,7 +265,7 @@ class NeighbourGrid:
         and comparisons are much cheaper here than the integer divisions of :meth:`wrap_cell`.
         """
         nc = self.ncell[None][k]
-        L = ti.static(self.box[k])
+        L = self.store.box_length[None][k]
         wrapped = c
         shift = ti.cast(0.0, self.store.real)
         if c < 0:
@@ -258,7 +284,7 @@ class NeighbourGrid:
         for c in range(n_cells):
             self.cell_count[c] = 0
         ti.loop_config(serialize=self.serial)
-        for i in range(self.n):
+        for i in range(self.store.size()):
             xw = self.wrap(self.store.x[i])
             self.store.x[i] = xw
             key = self.linear_index(self.cell_coords(xw))
@@ -277,7 +303,7 @@ class NeighbourGrid:
         for c in range(n_cells):
             self.cell_count[c] = 0
         ti.loop_config(serialize=True)
-        for i in range(self.n):
+        for i in range(self.store.size()):
             key = self.cell_key[i]
             slot = self.cell_start[key] + self.cell_count[key]
             self.cell_count[key] += 1
@@ -289,13 +315,13 @@ class NeighbourGrid:
         scalars = ti.static(tuple(zip(self.carry_scalars + self.carry_ints, self.staging_scalars)))
         # parallel even for small runs: serialised, these copy loops made LLVM's compile hang for
         # some sets of carried fields (Taichi 1.7.4, LLVM 15)
-        for k in range(self.n):
+        for k in range(self.store.size()):
             src = self.order[k]
             for f, buf in ti.static(vectors):
                 buf[k] = f[src]
             for f, buf in ti.static(scalars):
                 buf[k] = f[src]
-        for k in range(self.n):
+        for k in range(self.store.size()):
             for f, buf in ti.static(vectors):
                 f[k] = buf[k]
             for f, buf in ti.static(scalars):
@@ -318,7 +344,7 @@ class NeighbourGrid:
     @ti.kernel
     def _accept_h(self):
         ti.loop_config(serialize=self.serial)
-        for i in range(self.n):
+        for i in range(self.store.size()):
             self.store.h[i] = self.store.scratch[i]
 
     @ti.func
@@ -454,7 +480,7 @@ class NeighbourGrid:
             wrapping row: every further inlined copy adds compile time to every start-up."""
             k = ti.static(dim - 1)
             nc = grid.ncell[None][k]
-            L = ti.static(grid.box[k])
+            L = store.box_length[None][k]
             first0, last0, xs_0 = 0, 0, xs
             first1, last1, xs_1 = 0, 0, xs
             segments = 1
@@ -546,7 +572,7 @@ class NeighbourGrid:
     # -- candidate statistics (only when track_candidates) ----------------------------------
     @ti.kernel
     def reset_candidates(self):
-        for i in range(self.n):
+        for i in range(self.store.size()):
             self.candidates[i] = 0
             self.interactions[i] = 0
 
@@ -554,6 +580,6 @@ class NeighbourGrid:
         """Candidate pairs examined per interacting pair since the last reset."""
         if not self.track_candidates:
             raise RuntimeError("grid was built without track_candidates")
-        cand = int(self.candidates.to_numpy().sum())
-        hits = int(self.interactions.to_numpy().sum())
+        cand = int(self.candidates.to_numpy()[:self.store.n].sum())
+        hits = int(self.interactions.to_numpy()[:self.store.n].sum())
         return cand / max(hits, 1)

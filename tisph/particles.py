@@ -1,7 +1,10 @@
 """Particle store: Taichi fields in struct-of-arrays layout, only the fields a run needs.
 
-A store is sized for exactly ``n`` particles of dimension ``dim``.  Optional fields are
-allocated only when the run needs them:
+A store holds up to ``capacity`` particles (default: exactly ``n``) of dimension ``dim``; the
+kernels loop over the first :attr:`ParticleStore.n` of them, a count kept in a field, so one
+store and the kernels compiled for it serve runs of any size up to its capacity
+(:mod:`tisph.engine`).  The periodic box is a field too, for the same reason.  Optional fields
+are allocated only when the run needs them:
 
 * ``q`` (internal-energy density, Makino 2010 eq. 11) only for the energy formulations;
 * ``curl`` and ``balsara`` only when the Balsara (1995) switch is on (2D/3D);
@@ -16,6 +19,16 @@ from . import backend
 from .state import ParticleState
 
 
+CONSTANTS = ("gamma_minus_1", "gamma_gamma_minus_1", "support_target", "cfl", "acc_cfl", "u_floor",
+             "alpha", "beta", "alpha_min", "alpha_decay", "alpha_u")
+"""The run's scalar parameters the kernels read (gamma - 1, gamma (gamma - 1), (2 eta)^d, the
+time-step factors, the energy floor, the viscosity and conductivity coefficients): one field, so
+a new run sets them without recompiling anything (tisph.engine)."""
+_CONSTANT_SLOT = {name: k for k, name in enumerate(CONSTANTS)}
+_INT_TYPES = (ti.i8, ti.i32, ti.i64)
+_HOST_TYPES = {ti.f64: np.float64, ti.f32: np.float32}
+
+
 @ti.data_oriented
 class ParticleStore:
     """Per-particle fields.
@@ -28,14 +41,22 @@ class ParticleStore:
     """
 
     def __init__(self, n: int, dim: int, *, energy_density: bool = False, curl: bool = False,
-                 gradh: bool = False, alpha: bool = False):
+                 gradh: bool = False, alpha: bool = False, capacity: int = 0):
         if n <= 0:
             raise ValueError(f"a store needs at least one particle, got {n}")
         if dim not in (1, 2, 3):
             raise ValueError(f"dimension must be 1, 2 or 3, got {dim}")
         real = backend.real()
-        self.n, self.dim = n, dim
+        self.dim = dim
         self.real = real
+        self.capacity = n = max(int(n), int(capacity))
+        self._n = n
+        self.count = ti.field(ti.i32, ())  # particles in use: the kernels' loop bound
+        self.box_length = ti.Vector.field(dim, real, ())  # periodic box edge lengths
+        self.box = (1.0,) * dim
+        self.constants = ti.field(real, len(CONSTANTS))
+        self._constants = np.zeros(len(CONSTANTS))
+        self._transfers = {}  # names -> (kernel, layout, real columns, int columns)
         vec = ti.types.vector(dim, real)
         self.x = ti.Vector.field(dim, real, n)
         self.v = ti.Vector.field(dim, real, n)
@@ -64,36 +85,141 @@ class ParticleStore:
         self.alpha = ti.field(real, n) if alpha else None
         self._vec_type = vec
 
-    # -- host transfer ------------------------------------------------------------------
-    def load(self, state: ParticleState) -> None:
-        """Copy a host state into the fields (velocities and energies taken as synchronised)."""
-        if state.n != self.n or state.dim != self.dim:
-            raise ValueError(f"state has {state.n} particles in {state.dim}D, store is {self.n} in {self.dim}D")
-        dtype = np.float64 if self.real == ti.f64 else np.float32
-        self.x.from_numpy(state.x.astype(dtype))
-        self.v.from_numpy(state.v.astype(dtype))
-        self.vp.from_numpy(state.v.astype(dtype))
-        self.u.from_numpy(state.u.astype(dtype))
-        self.up.from_numpy(state.u.astype(dtype))
-        self.m.from_numpy(state.m.astype(dtype))
-        self.h.from_numpy(state.h.astype(dtype))
-        self.ids.from_numpy(state.ids.astype(np.int64))
-        zeros = np.zeros(self.n, dtype=dtype)
-        self.udot.from_numpy(zeros)
-        self.acc.from_numpy(np.zeros((self.n, self.dim), dtype=dtype))
-        self.divv.from_numpy(zeros)
-        self.h_next.from_numpy(state.h.astype(dtype))
-        self.h_prev.from_numpy(zeros)
+    @property
+    def n(self) -> int:
+        """The number of particles in use (at most :attr:`capacity`)."""
+        return self._n
 
-    def arrays(self, names) -> dict:
-        """The named fields as float64/int64 numpy arrays in the store's current (cell) order."""
-        out = {}
+    @ti.func
+    def size(self):
+        """The number of particles in use, inside a kernel."""
+        return self.count[None]
+
+    @ti.func
+    def constant(self, name: ti.template()):
+        """The run constant ``name`` (one of :data:`CONSTANTS`), inside a kernel."""
+        return self.constants[ti.static(_CONSTANT_SLOT[name])]
+
+    def set_constants(self, **values) -> None:
+        """Set run constants by name (the others keep their values)."""
+        for name, value in values.items():
+            self._constants[_CONSTANT_SLOT[name]] = float(value)
+        self.constants.from_numpy(self._constants.astype(_HOST_TYPES[self.real]))
+
+    @ti.kernel
+    def _set_extent(self, n: ti.i32, box: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+        self.count[None] = n
+        for k in ti.static(range(self.dim)):
+            self.box_length[None][k] = ti.cast(box[k], self.real)
+
+    def resize(self, n: int, box) -> None:
+        """Use the first ``n`` particle slots, in the periodic box ``box`` (one length per axis)."""
+        n = int(n)
+        if not 0 < n <= self.capacity:
+            raise ValueError(f"a store of capacity {self.capacity} cannot hold {n} particles")
+        box = tuple(float(b) for b in box)
+        if len(box) != self.dim or min(box) <= 0:
+            raise ValueError(f"box {list(box)} does not fit a {self.dim}D store")
+        self._n = n
+        self.box = box
+        self._set_extent(n, np.array(box, dtype=np.float64))
+
+    # -- host transfer ------------------------------------------------------------------
+    def _transfer(self, names: tuple, outward: bool):
+        """A kernel copying the fields ``names`` (the present ones) between the store and two host
+        arrays, reals (float64) and integers (int64), column by column; built once per set of
+        names and direction (one kernel instead of one Taichi copy kernel per field)."""
+        key = (names, outward)
+        if key in self._transfers:
+            return self._transfers[key]
+        layout, reals, ints = [], 0, 0
         for name in names:
             f = getattr(self, name)
             if f is None:
                 continue
-            a = f.to_numpy()
-            out[name] = a.astype(np.int64 if a.dtype.kind in "iu" else np.float64)
+            if isinstance(f, ti.MatrixField):
+                layout.append((name, f, 0, reals, f.n))
+                reals += f.n
+            elif f.dtype in _INT_TYPES:
+                layout.append((name, f, 2, ints, 1))
+                ints += 1
+            else:
+                layout.append((name, f, 1, reals, 1))
+                reals += 1
+        store = self
+
+        @ti.kernel
+        def copy(real_cols: ti.types.ndarray(dtype=ti.f64, ndim=2), int_cols: ti.types.ndarray(dtype=ti.i64, ndim=2)):
+            for i in range(store.count[None]):
+                for _, f, kind, col, width in ti.static(layout):
+                    if ti.static(kind == 0):
+                        for k in ti.static(range(width)):
+                            if ti.static(outward):
+                                real_cols[i, col + k] = ti.cast(f[i][k], ti.f64)
+                            else:
+                                f[i][k] = ti.cast(real_cols[i, col + k], store.real)
+                    elif ti.static(kind == 1):
+                        if ti.static(outward):
+                            real_cols[i, col] = ti.cast(f[i], ti.f64)
+                        else:
+                            f[i] = ti.cast(real_cols[i, col], store.real)
+                    else:
+                        if ti.static(outward):
+                            int_cols[i, col] = ti.cast(f[i], ti.i64)
+                        else:
+                            f[i] = ti.cast(int_cols[i, col], f.dtype)
+
+        self._transfers[key] = (copy, layout, reals, ints)
+        return self._transfers[key]
+
+    def write(self, values: dict) -> None:
+        """Set the first ``n`` entries of the named fields from host arrays, shape (n,) or (n, d)."""
+        copy, layout, reals, ints = self._transfer(tuple(values), outward=False)
+        real_cols = np.zeros((self._n, max(reals, 1)))
+        int_cols = np.zeros((self._n, max(ints, 1)), dtype=np.int64)
+        for name, f, kind, col, width in layout:
+            a = np.asarray(values[name])
+            shape = (self._n, width) if kind == 0 else (self._n,)
+            if a.shape != shape:
+                raise ValueError(f"field {name!r} takes shape {shape}, got {a.shape}")
+            if kind == 2:
+                int_cols[:, col] = a
+            else:
+                real_cols[:, col:col + width] = a.reshape(self._n, width)
+        copy(real_cols, int_cols)
+
+    def put(self, name: str, values) -> None:
+        """Set the first ``n`` entries of field ``name`` from a host array (cast to its type)."""
+        if getattr(self, name) is None:
+            raise ValueError(f"this store has no field {name!r}")
+        self.write({name: values})
+
+    def load(self, state: ParticleState) -> None:
+        """Copy a host state into the fields (velocities and energies taken as synchronised)."""
+        if state.n > self.capacity or state.dim != self.dim:
+            raise ValueError(f"state has {state.n} particles in {state.dim}D, store holds up to "
+                             f"{self.capacity} in {self.dim}D")
+        self.resize(state.n, state.box if state.box is not None else self.box)
+        zeros = np.zeros(self._n)
+        self.write({"x": state.x, "v": state.v, "vp": state.v, "u": state.u, "up": state.u, "m": state.m,
+                    "h": state.h, "ids": state.ids, "udot": zeros, "acc": np.zeros((self._n, self.dim)),
+                    "divv": zeros, "h_next": state.h, "h_prev": zeros})
+
+    def arrays(self, names) -> dict:
+        """The named fields as float64/int64 numpy arrays in the store's current (cell) order
+        (vectors with shape (n, d)); names of fields this store lacks are left out."""
+        copy, layout, reals, ints = self._transfer(tuple(names), outward=True)
+        real_cols = np.empty((self._n, max(reals, 1)))
+        int_cols = np.empty((self._n, max(ints, 1)), dtype=np.int64)
+        copy(real_cols, int_cols)
+        out = {}
+        for name, f, kind, col, width in layout:
+            if kind == 0:
+                out[name] = real_cols[:, col:col + width].copy()
+            elif kind == 1:
+                out[name] = real_cols[:, col].copy()
+            else:
+                out[name] = int_cols[:, col].copy()
         return out
 
     def bytes_per_particle(self) -> float:

@@ -58,58 +58,16 @@ def field_name(name: str) -> str:
 
 
 @ti.data_oriented
-class Renderer:
-    """SPH images of one :class:`tisph.simulation.Simulation` (kernels compile once per renderer).
+class _ImageKernels:
+    """The image kernels compiled against one engine's store and grid (tisph.engine): every
+    renderer of a run on that engine shares them."""
 
-    Call after ``sim.initialise()`` (or any ``sim.step``): the image uses the neighbour grid of
-    the last step, which is consistent with the particles' current positions and supports.
-    """
-
-    def __init__(self, sim):
-        if sim.dim not in (2, 3):
-            raise ValueError(f"images need a 2D or 3D run, got a {sim.dim}D one")
-        self.sim = sim
-        self.store = sim.store
-        self.grid = sim.grid
-        self.kernel = sim.kernel
-        self.dim = sim.dim
-        self.box = tuple(float(b) for b in sim.box)
-        self.last_seconds = 0.0
-        self._split_at_half = sim.kernel.name == "cubic"
-
-    # -- pixel geometry ------------------------------------------------------------------
-    def _layout(self, resolution, window) -> Tuple[int, int, float, float, float, float]:
-        if window is None:
-            (x0, x1), (y0, y1) = (0.0, self.box[0]), (0.0, self.box[1])
-        else:
-            try:
-                (x0, x1), (y0, y1) = ((float(a), float(b)) for a, b in window)
-            except (TypeError, ValueError):
-                raise ValueError(f"window must be ((x0, x1), (y0, y1)), got {window!r}") from None
-            if not (x1 > x0 and y1 > y0 and all(math.isfinite(v) for v in (x0, x1, y0, y1))):
-                raise ValueError(f"window must have x1 > x0 and y1 > y0 (finite), got {window!r}")
-        def pixels(value):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"resolution must be a positive integer pixel count or (width, height), "
-                                 f"got {resolution!r}")
-            return int(value)
-
-        if isinstance(resolution, (tuple, list)):
-            if len(resolution) != 2:
-                raise ValueError(f"resolution must be an int or (width, height), got {resolution!r}")
-            width, height = (pixels(v) for v in resolution)
-        else:
-            width = pixels(resolution)
-            height = max(1, int(round(width * (y1 - y0) / (x1 - x0))))
-        return width, height, x0, y0, (x1 - x0) / width, (y1 - y0) / height
-
-    def _check_ready(self, name: str) -> int:
-        if self.sim.initial_totals is None:
-            raise RuntimeError("render after sim.initialise(): the neighbour grid is not built yet")
-        canonical = field_name(name)
-        if canonical == "vz" and self.dim < 3:
-            raise ValueError("field 'vz' needs a 3D run")
-        return FIELD_CODES[canonical]
+    def __init__(self, store, grid, kernel):
+        self.store = store
+        self.grid = grid
+        self.kernel = kernel
+        self.dim = store.dim
+        self._split_at_half = kernel.name == "cubic"
 
     # -- Taichi functions ------------------------------------------------------------------
     @ti.func
@@ -283,6 +241,57 @@ class Renderer:
             num, den = self._gather_column(p, code)
             out[r, c] = ti.cast(self._finish(num, den, code, normalise), ti.f64)
 
+
+class Renderer:
+    """SPH images of one :class:`tisph.simulation.Simulation` (kernels compile once per engine).
+
+    Call after ``sim.initialise()`` (or any ``sim.step``): the image uses the neighbour grid of
+    the last step, which is consistent with the particles' current positions and supports.
+    """
+
+    def __init__(self, sim):
+        if sim.dim not in (2, 3):
+            raise ValueError(f"images need a 2D or 3D run, got a {sim.dim}D one")
+        self.sim = sim
+        self.dim = sim.dim
+        self.box = tuple(float(b) for b in sim.box)
+        self.last_seconds = 0.0
+        self._kernels = sim.engine.shared("renderer", lambda: _ImageKernels(sim.store, sim.grid, sim.kernel))
+
+    # -- pixel geometry ------------------------------------------------------------------
+    def _layout(self, resolution, window) -> Tuple[int, int, float, float, float, float]:
+        if window is None:
+            (x0, x1), (y0, y1) = (0.0, self.box[0]), (0.0, self.box[1])
+        else:
+            try:
+                (x0, x1), (y0, y1) = ((float(a), float(b)) for a, b in window)
+            except (TypeError, ValueError):
+                raise ValueError(f"window must be ((x0, x1), (y0, y1)), got {window!r}") from None
+            if not (x1 > x0 and y1 > y0 and all(math.isfinite(v) for v in (x0, x1, y0, y1))):
+                raise ValueError(f"window must have x1 > x0 and y1 > y0 (finite), got {window!r}")
+        def pixels(value):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"resolution must be a positive integer pixel count or (width, height), "
+                                 f"got {resolution!r}")
+            return int(value)
+
+        if isinstance(resolution, (tuple, list)):
+            if len(resolution) != 2:
+                raise ValueError(f"resolution must be an int or (width, height), got {resolution!r}")
+            width, height = (pixels(v) for v in resolution)
+        else:
+            width = pixels(resolution)
+            height = max(1, int(round(width * (y1 - y0) / (x1 - x0))))
+        return width, height, x0, y0, (x1 - x0) / width, (y1 - y0) / height
+
+    def _check_ready(self, name: str) -> int:
+        if self.sim.initial_totals is None:
+            raise RuntimeError("render after sim.initialise(): the neighbour grid is not built yet")
+        canonical = field_name(name)
+        if canonical == "vz" and self.dim < 3:
+            raise ValueError("field 'vz' needs a 3D run")
+        return FIELD_CODES[canonical]
+
     # -- public API ------------------------------------------------------------------------
     def render(self, field: str = "density", resolution: Union[int, Sequence[int]] = 512, *,
                z: Optional[float] = None, window=None, normalise: bool = True) -> np.ndarray:
@@ -305,7 +314,7 @@ class Renderer:
             z0 = 0.0
         out = np.zeros((height, width), dtype=np.float64)
         t0 = time.perf_counter()
-        self._image(out, code, int(bool(normalise)), x0, y0, dx, dy, z0)
+        self._kernels._image(out, code, int(bool(normalise)), x0, y0, dx, dy, z0)
         self.last_seconds = time.perf_counter() - t0
         return out
 
@@ -319,7 +328,7 @@ class Renderer:
         width, height, x0, y0, dx, dy = self._layout(resolution, window)
         out = np.zeros((height, width), dtype=np.float64)
         t0 = time.perf_counter()
-        self._projection(out, code, int(bool(normalise)), x0, y0, dx, dy)
+        self._kernels._projection(out, code, int(bool(normalise)), x0, y0, dx, dy)
         self.last_seconds = time.perf_counter() - t0
         return out
 

@@ -1,36 +1,29 @@
-"""One SPH run: wires store, neighbour grid, formulation, viscosity and integrator.
+"""One SPH run: an engine of compiled kernels (:mod:`tisph.engine`), borrowed for the run, and
+the schedule of its passes.
 
-This is the only module whose kernels loop over particle pairs.  Two driver loops, both gathers
-(each particle i sums its neighbours j into its own fields; no float atomics in physics sums):
-
-* density pass: y_i = sum_j omega_j Wbar_ij, iterated with Newton updates of H_i until
-  max_i |H_new / H - 1| < ``h_tol`` (the smoothing length consistent with the formulation's
-  volume element, docs/energy-form.md); passes after the first sum only the particles whose
-  H is still moving (``h_iterate_all`` sums all of them every pass); with ``h_continuous``
-  each proposal is raised to max_j (H_j - r_ij) so H varies by at most 1 per unit length
-  (docs/energy-form.md);
-* force pass: the formulation's pair term, artificial viscosity, the Price (2008) artificial
-  conductivity when ``conductivity`` > 0 (tisph.conductivity), and the signal velocity.
+Each step: neighbour grid, density passes, force pass, closing kick.  The density sums are
+iterated with Newton updates of H_i until max_i |H_new / H - 1| < ``h_tol`` (the smoothing
+length consistent with the formulation's volume element, docs/energy-form.md); passes after the
+first sum only the particles whose H is still moving (``h_iterate_all`` sums all of them every
+pass); with ``h_continuous`` each proposal is raised to max_j (H_j - r_ij) so H varies by at most
+1 per unit length (docs/energy-form.md).
 """
 from typing import Optional
 
 import logging
 import math
 import time as _time
+import weakref
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-import taichi as ti
 
-from . import backend
+from . import backend, engine as engines
 from .formulations import formulation_class
-from .integrator import GUARD_NAMES, InstabilityError, Leapfrog
+from .integrator import GUARD_NAMES, InstabilityError
 from .kernels import get_kernel
-from .neighbours import GridError, NeighbourGrid
-from .particles import ParticleStore
+from .neighbours import GridError
 from .state import ParticleState
-from .conductivity import PriceConductivity
-from .viscosity import MonaghanViscosity
 
 log = logging.getLogger(__name__)
 
@@ -120,11 +113,18 @@ class RunStats:
                                                    "force": 0.0, "integrate": 0.0})
 
 
-@ti.data_oriented
 class Simulation:
-    """A run of one formulation on one initial state.  Kernels compile on first use."""
+    """A run of one formulation on one initial state.
 
-    def __init__(self, state: ParticleState, config: SimConfig, *, track_candidates: bool = False):
+    The compiled kernels come from a shared engine (:mod:`tisph.engine`): the first run of a kind
+    in a process compiles them (or loads them from Taichi's offline cache), later runs reuse
+    them.  The engine is this run's alone until :meth:`close` or until the Simulation is
+    garbage-collected.  ``capacity`` sizes a newly built engine for more particles than this
+    run has, so that larger runs of the same kind reuse it.
+    """
+
+    def __init__(self, state: ParticleState, config: SimConfig, *, track_candidates: bool = False,
+                 capacity: int = 0):
         config.validate()
         if backend.active() is None:
             backend.init()
@@ -132,44 +132,50 @@ class Simulation:
         self.dim = state.dim
         self.n = state.n
         self.box = tuple(float(b) for b in state.box)
-        form_cls = formulation_class(config.formulation)
         curl = config.balsara and config.alpha > 0.0
         if curl and self.dim == 1:
             raise ValueError("the Balsara switch applies in 2D and 3D only")
-        switch = config.alpha_switch and config.alpha > 0.0
-        self.store = ParticleStore(self.n, self.dim, energy_density=form_cls.uses_energy_density,
-                                   curl=curl, gradh=form_cls.uses_gradh, alpha=switch)
-        self.kernel = get_kernel(config.kernel, self.dim)
-        self.form = form_cls(self.store, self.kernel, config.gamma, config.eta, curl,
-                             fixed_h=config.fixed_h, h_from=config.h_from)
-        self.viscous = config.alpha > 0.0
-        self.visc = MonaghanViscosity(self.store, config.alpha, config.beta, curl,
-                                      alpha_min=config.alpha_min if switch else None,
-                                      decay=config.alpha_decay) if self.viscous else None
-        self.cond = PriceConductivity(self.store, config.conductivity) if config.conductivity > 0 else None
-        u_floor = config.u_floor if config.u_floor >= 0 else 1e-10 * float(np.min(state.u))
-        self.integrator = Leapfrog(self.store, cfl=config.cfl, acc_cfl=config.acc_cfl,
-                                   u_floor=u_floor, guard=config.guard, box=self.box)
-        st = self.store
-        self.grid = NeighbourGrid(st, self.box, cell_fraction=config.cell_fraction,
-                                  track_candidates=track_candidates,
-                                  carry=((st.x, st.v, st.vp), (st.u, st.up, st.m, st.h, st.h_prev), (st.ids,)))
-        self._h_active = ti.field(ti.i8, self.n)  # H still moving in the current h iteration
-        self.serial_pairs = backend.one_thread()  # the pair loops too, when there is one thread
+        self._check_state(state)
+        engine = engines.acquire(engines.EngineKey.of(config, self.dim, self.n, track_candidates),
+                                 self.n, capacity)
+        self._release = weakref.finalize(self, engines.release, engine)
+        try:
+            u_floor = config.u_floor if config.u_floor >= 0 else 1e-10 * float(np.min(state.u))
+            engine.configure(config, state, u_floor)
+        except Exception:
+            self._release()
+            raise
+        self.engine = engine
+        self.store = engine.store
+        self.kernel = engine.kernel
+        self.form = engine.form
+        self.viscous = engine.key.viscous
+        self.visc = engine.visc
+        self.cond = engine.cond
+        self.integrator = engine.integrator
+        self.grid = engine.grid
         self._dt_next = math.nan
         self._dt_first = None
         self._dt_prev = 0.0  # the last step's dt, for the smoothing-length predictor (0: none)
         self._h_fail_run = 0
         self._guard_total = 0
-        self._build_loops()
         self.stats = RunStats()
         self.time = float(state.time)
         self._initialised = False
-        self._check_state(state)
-        self.store.load(state)
-        if self.visc is not None:
-            self.visc.reset()
         self.initial_totals = None
+
+    def close(self) -> None:
+        """Give the engine back for the next run (done on garbage collection anyway); the
+        Simulation cannot be used afterwards."""
+        self._release()
+        for name in ("engine", "store", "form", "visc", "cond", "integrator", "grid"):
+            setattr(self, name, None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
     # -- input checks -----------------------------------------------------------------------
     def _check_state(self, state: ParticleState) -> None:
@@ -183,145 +189,6 @@ class Simulation:
         if np.any(state.h <= 0):
             raise ValueError(f"support radii must be positive (min {state.h.min():.4g})")
 
-    # -- pair loops ---------------------------------------------------------------------------
-    def _build_loops(self) -> None:
-        form, visc, cond = self.form, self.visc, self.cond
-        st = self.store
-        d = self.dim
-        viscous = self.viscous
-        conducting = cond is not None
-        beta = self.config.beta
-
-        @ti.func
-        def add(a, b):
-            return a + b
-
-        @ti.func
-        def force_reduce(a, b):
-            out = a + b
-            out[d + 1] = ti.max(a[d + 1], b[d + 1])
-            return out
-
-        @ti.func
-        def force_body(i, j, dx, r):
-            out = ti.Vector([0.0] * (d + 2))
-            if r > 0.0:
-                grad = form.mean_gradient(i, j, dx, r)
-                fij = form.force_pair(i, j, dx, r, grad)
-                for k in ti.static(range(d + 1)):
-                    out[k] = fij[k]
-                c_i = st.cs[i]
-                c_j = st.cs[j]
-                w = (st.vp[i] - st.vp[j]).dot(dx) * (1.0 / r)
-                w_neg = ti.min(w, 0.0)
-                out[d + 1] = c_i + c_j - ti.static(beta) * w_neg
-                if ti.static(viscous):
-                    if w < 0.0:
-                        vij = visc.pair(i, j, dx, r, grad, c_i, c_j, w)
-                        for k in ti.static(range(d + 1)):
-                            out[k] += vij[k]
-                if ti.static(conducting):
-                    out[d] += cond.pair(i, j, dx, r, grad)
-            return out
-
-        @ti.func
-        def larger(a, b):
-            return ti.max(a, b)
-
-        @ti.func
-        def continuous_support(i, j, dx, r):
-            return st.h_next[j] - r
-
-        if self.config.h_continuous:
-            self._continuity_gather = self.grid.make_gather(continuous_support, larger)
-        self._density_gather = self.grid.make_gather(form.density_pair, add)
-        self._force_gather = self.grid.make_gather(force_body, force_reduce)
-
-    @ti.kernel
-    def _density_pass(self, update_h: ti.i32, only_active: ti.i32, h_tol: ti.f64) -> (ti.f64, ti.f64, ti.i32):
-        """One gather of the density sums; returns (max |H_new/H - 1|, max H, particles summed).
-
-        With ``update_h`` each particle proposes a new H (Newton step, kept in ``store.h_next``
-        as the next step's first guess); a particle whose proposal differs from H by ``h_tol`` or
-        more is marked active and its proposal goes to ``store.scratch``, the others keep H there
-        (the caller accepts scratch as H, so every particle of this pass sees the same H_j).
-        With ``only_active`` just the active particles are summed again.
-        """
-        st = self.store
-        form = self.form
-        width = ti.static(form.density_width)
-        residual = 0.0
-        hmax = 0.0
-        summed = 0
-        ti.loop_config(serialize=self.serial_pairs)
-        for i in range(self.n):
-            ti.atomic_max(hmax, ti.cast(st.h[i], ti.f64))
-            if only_active and self._h_active[i] == 0:
-                continue
-            summed += 1
-            tot = self._density_gather(i, ti.Vector([0.0] * width))
-            y = tot[0]
-            form.finish_density(i, tot)
-            st.divv[i] = tot[2] / y
-            if ti.static(form.ncurl == 1):
-                st.curl[i] = ti.abs(tot[3]) / y
-            elif ti.static(form.ncurl == 3):
-                st.curl[i] = ti.sqrt(tot[3] ** 2 + tot[4] ** 2 + tot[5] ** 2) / y
-            c_i = form.sound_speed(i)
-            st.cs[i] = c_i
-            if ti.static(st.has_curl):
-                st.balsara[i] = self.visc.balsara_factor(i, c_i)
-            st.ngb[i] = ti.cast(tot[width - 1], ti.i32)
-            if update_h:
-                Hnew = form.newton_support(i, y, tot[1])
-                change = ti.cast(ti.abs(Hnew / st.h[i] - 1.0), ti.f64)
-                st.h_next[i] = Hnew
-                st.scratch[i] = st.h[i]
-                self._h_active[i] = ti.cast(0, ti.i8)
-                if change >= h_tol:
-                    st.scratch[i] = Hnew
-                    self._h_active[i] = ti.cast(1, ti.i8)
-                ti.atomic_max(residual, change)
-            else:
-                # fixed H, or the pass after an iteration that did not converge: the next step
-                # starts from this H, not from a proposal that failed
-                st.h_next[i] = st.h[i]
-        return residual, hmax, summed
-
-    @ti.kernel
-    def _continuous_h(self) -> ti.f64:
-        """Raise every proposal H_i to max_j (H_j - r_ij) over its neighbours; returns max |H_new/H - 1|.
-
-        With |grad H| <= 1 the support of a particle next to a wider one reaches across the
-        contact, so its sums sample both sides (docs/energy-form.md).  One sweep is the whole
-        envelope: a j with H_j - r_ij > 0 has r_ij < H_j, so every pair that could raise H_i
-        is visited, and by the triangle inequality no chain of neighbours raises it further.
-        """
-        st = self.store
-        ti.loop_config(serialize=self.serial_pairs)
-        for i in range(self.n):
-            st.scratch[i] = ti.max(st.h_next[i], self._continuity_gather(i, ti.cast(0.0, st.real)))
-        residual = 0.0
-        ti.loop_config(serialize=self.serial_pairs)
-        for i in range(self.n):
-            st.h_next[i] = st.scratch[i]
-            ti.atomic_max(residual, ti.cast(ti.abs(st.scratch[i] / st.h[i] - 1.0), ti.f64))
-        return residual
-
-    @ti.kernel
-    def _force_pass(self):
-        st = self.store
-        d = ti.static(self.dim)
-        ti.loop_config(serialize=self.serial_pairs)
-        for i in range(self.n):
-            tot = self._force_gather(i, ti.Vector([0.0] * (d + 2)))
-            a = ti.Vector([0.0] * d)
-            for k in ti.static(range(d)):
-                a[k] = tot[k]
-            st.acc[i] = a
-            st.udot[i] = tot[d]
-            st.vsig[i] = ti.max(tot[d + 1], 2.0 * st.cs[i])
-
     # -- passes -----------------------------------------------------------------------------
     def _neighbours(self) -> None:
         t0 = _time.perf_counter()
@@ -332,7 +199,7 @@ class Simulation:
         t0 = _time.perf_counter()
         cfg = self.config
         if cfg.fixed_h:
-            _, hmax, summed = self._density_pass(0, 0, cfg.h_tol)
+            _, hmax, summed = self.engine.density_pass(0, 0, cfg.h_tol)
             self.stats.density_passes += 1
             self.stats.density_sums += int(summed)
         else:
@@ -345,9 +212,9 @@ class Simulation:
                 # (h_continuous: every pass, since raising one H moves its neighbours' sums)
                 partial = 1 if (0 < it < _PARTIAL_H_PASSES and not cfg.h_iterate_all
                                 and not cfg.h_continuous) else 0
-                residual, hmax, summed = self._density_pass(1, partial, cfg.h_tol)
+                residual, hmax, summed = self.engine.density_pass(1, partial, cfg.h_tol)
                 if cfg.h_continuous:
-                    residual = self._continuous_h()
+                    residual = self.engine.continuous_h()
                 self.stats.density_passes += 1
                 self.stats.density_sums += int(summed)
                 if residual < cfg.h_tol:
@@ -367,7 +234,7 @@ class Simulation:
                     raise InstabilityError(
                         f"unstable at step {self.stats.steps}, t = {self.time:.6g}: smoothing lengths "
                         f"did not converge in {self._h_fail_run} consecutive steps (residual {residual:.2e})")
-                _, hmax, summed = self._density_pass(0, 0, cfg.h_tol)
+                _, hmax, summed = self.engine.density_pass(0, 0, cfg.h_tol)
                 self.stats.density_passes += 1
                 self.stats.density_sums += int(summed)
         if hmax >= 0.5 * min(self.box):
@@ -377,7 +244,7 @@ class Simulation:
 
     def _forces(self) -> None:
         t0 = _time.perf_counter()
-        self._force_pass()
+        self.engine.force_pass()
         self.stats.seconds["force"] += _time.perf_counter() - t0
 
     def _close(self, half_dt: float) -> None:
@@ -502,7 +369,6 @@ class Simulation:
         if float(scalars["u_floor"]) != self.integrator.u_floor:
             raise ValueError(f"restart data has u_floor {scalars['u_floor']!r} but this simulation uses "
                              f"{self.integrator.u_floor!r}: build its SimConfig with u_floor from the restart data")
-        dtype = np.float64 if self.store.real == ti.f64 else np.float32
         fields = dict(fields)
         if "h_prev" not in fields and "h_next" in fields:
             fields["h_prev"] = np.zeros(self.n)  # written before the predictor kept a history
@@ -513,16 +379,16 @@ class Simulation:
             a = np.asarray(fields[name])
             if a.shape != expected:
                 raise ValueError(f"restart field {name!r} has shape {a.shape}, expected {expected}")
-            getattr(self.store, name).from_numpy(a.astype(np.int32 if name == "ngb" else dtype))
+            self.store.put(name, a)
         shape, rebuilds = scalars["grid"]["shape"], scalars["grid"]["rebuilds"]
         if scalars["initialised"]:
             # Rebuild the cell lists (for images before the first step) with the saved shape:
             # particles saved in the engine's order are already sorted by cell, so the stable
             # sort keeps them in place, which is also a check that fields and particles match.
-            ids = self.store.ids.to_numpy()
+            ids = self.store.arrays(("ids",))["ids"]
             self.grid.restore_schedule(shape, 1)
             self.grid.build()
-            if not np.array_equal(ids, self.store.ids.to_numpy()):
+            if not np.array_equal(ids, self.store.arrays(("ids",))["ids"]):
                 raise ValueError("restart particles are not in the engine's cell order "
                                  "(build the Simulation from the saved store_state())")
         self.grid.restore_schedule(shape, rebuilds)

@@ -35,27 +35,35 @@ class MonaghanViscosity:
     ``alpha_min`` (not None) the Morris & Monaghan time-dependent alpha_i (in ``store.alpha``)."""
 
     def __init__(self, store: ParticleStore, alpha: float, beta: float, balsara: bool,
-                 alpha_min=None, decay: float = 0.1):
-        if alpha < 0 or beta < 0:
-            raise ValueError(f"viscosity alpha and beta must be >= 0, got alpha={alpha}, beta={beta}")
+                 alpha_min=None, decay: float = 0.1, serial=None):
         if balsara and store.dim == 1:
             raise ValueError("the Balsara switch needs a curl: it applies in 2D and 3D only")
         self.store = store
-        self.alpha = float(alpha)
-        self.beta = float(beta)
         self.balsara = bool(balsara)
         self.dim = store.dim
         self.switch = alpha_min is not None
+        if self.switch and store.alpha is None:
+            raise ValueError("the time-dependent switch needs a store with an alpha field")
+        self.serial = backend.serial_loops(store.capacity) if serial is None else bool(serial)
+        self.configure(alpha, beta, alpha_min, decay)
+
+    def configure(self, alpha: float, beta: float, alpha_min=None, decay: float = 0.1) -> None:
+        """Set the run's coefficients (run constants of the store: the compiled kernels serve any values)."""
+        if alpha < 0 or beta < 0:
+            raise ValueError(f"viscosity alpha and beta must be >= 0, got alpha={alpha}, beta={beta}")
+        if self.switch != (alpha_min is not None):
+            raise ValueError("this viscosity was built " + ("with" if self.switch else "without")
+                             + " the time-dependent switch")
         if self.switch:
             if not 0.0 <= alpha_min <= alpha:
                 raise ValueError(f"alpha_min must be in [0, alpha = {alpha}], got {alpha_min}")
             if not decay > 0.0:
                 raise ValueError(f"the switch's decay constant sigma must be > 0, got {decay}")
-            if store.alpha is None:
-                raise ValueError("the time-dependent switch needs a store with an alpha field")
+        self.alpha = float(alpha)
+        self.beta = float(beta)
         self.alpha_min = float(alpha_min) if self.switch else self.alpha
         self.decay = float(decay)
-        self.serial = backend.serial_loops(store.n)
+        self.store.set_constants(alpha=self.alpha, beta=self.beta, alpha_min=self.alpha_min, alpha_decay=self.decay)
 
     @ti.func
     def balsara_factor(self, i, c_i):
@@ -67,12 +75,12 @@ class MonaghanViscosity:
     def pair(self, i, j, dx, r, grad, c_i, c_j, w):
         """[acc (d), du/dt] of particle i from j; ``w`` = v_ij . x_ij / r, already known negative."""
         st = self.store
-        alpha = ti.cast(self.alpha, self.store.real)
+        alpha = st.constant("alpha")
         if ti.static(self.switch):
             alpha = 0.5 * (st.alpha[i] + st.alpha[j])
         if ti.static(self.balsara):
             alpha *= 0.5 * (st.balsara[i] + st.balsara[j])
-        vsig = c_i + c_j - ti.static(self.beta) * w
+        vsig = c_i + c_j - st.constant("beta") * w
         pi_ij = -alpha * vsig * w / (st.rho[i] + st.rho[j])
         out = ti.Vector([0.0] * (self.dim + 1))
         a = -st.m[j] * pi_ij * grad
@@ -84,11 +92,11 @@ class MonaghanViscosity:
     @ti.kernel
     def _evolve(self, dt: ti.f64):
         st = self.store
-        a_min = ti.static(self.alpha_min)
-        a_max = ti.static(self.alpha)
+        a_min = st.constant("alpha_min")
+        a_max = st.constant("alpha")
         ti.loop_config(serialize=self.serial)
-        for i in range(st.n):
-            rate = ti.static(self.decay) * st.cs[i] / (0.5 * st.h[i])
+        for i in range(st.size()):
+            rate = st.constant("alpha_decay") * st.cs[i] / (0.5 * st.h[i])
             source = ti.max(-st.divv[i], 0.0)
             # backward Euler: unconditionally stable, keeps alpha_i in [alpha_min, alpha_max]
             st.alpha[i] = (st.alpha[i] + dt * (rate * a_min + source * a_max)) / (1.0 + dt * (rate + source))
@@ -102,7 +110,7 @@ class MonaghanViscosity:
     @ti.kernel
     def _fill(self, value: ti.f64):
         ti.loop_config(serialize=self.serial)
-        for i in range(self.store.n):
+        for i in range(self.store.size()):
             self.store.alpha[i] = value
 
     def reset(self) -> None:

@@ -37,9 +37,8 @@ class SymmetrisedFormulation:
         self.store = store
         self.fixed_h = bool(fixed_h)
         self.kernel = kernel
-        self.gamma = float(gamma)
-        self.eta = float(eta)
         self.dim = store.dim
+        self.configure(gamma, eta)
         self.curl = bool(curl)
         self.ncurl = 0 if not curl else (1 if self.dim == 2 else 3)
         # H from the number density: H_i = 2 eta n_i^(-1/d), n_i = sum_j Wbar_ij, with the
@@ -48,6 +47,17 @@ class SymmetrisedFormulation:
         # density-sum layout: [y_H, dy_H/dH, div-sum, curl..., (volume sum,) count], y_H the sum H follows
         self.volume_slot = 3 + self.ncurl if self.number_h else 0
         self.density_width = 4 + self.ncurl + (1 if self.number_h else 0)
+
+    def configure(self, gamma: float, eta: float) -> None:
+        """Set gamma and eta (run constants of the store: the compiled hooks serve any values)."""
+        self.gamma = float(gamma)
+        self.eta = float(eta)
+        self.store.set_constants(gamma_minus_1=self.gamma - 1.0, gamma_gamma_minus_1=self.gamma * (self.gamma - 1.0),
+                                 support_target=(2.0 * self.eta) ** self.dim)
+
+    @ti.func
+    def gamma_minus_1(self):
+        return self.store.constant("gamma_minus_1")
 
     @ti.func
     def support_weight(self, j):
@@ -119,7 +129,7 @@ class SymmetrisedFormulation:
         d = ti.static(self.dim)
         H = self.store.h[i]
         w = self.support_weight(i)
-        target = ti.static((2.0 * self.eta) ** self.dim) * w
+        target = self.store.constant("support_target") * w
         Hd = H ** d
         F = Hd * y - target
         dF = d * H ** (d - 1) * y + Hd * dydh
@@ -134,7 +144,7 @@ class SymmetrisedFormulation:
     @ti.func
     def sound_speed(self, i):
         """c_i = sqrt(gamma (gamma - 1) u_i) for the ideal gas."""
-        return ti.sqrt(ti.static(self.gamma * (self.gamma - 1.0)) * ti.max(self.store.up[i], 0.0))
+        return ti.sqrt(self.store.constant("gamma_gamma_minus_1") * ti.max(self.store.up[i], 0.0))
 
 
 OMEGA_MIN = 0.1

@@ -54,7 +54,7 @@ class EnergySPH(GatherFormulation):
         k = ti.static(self.extra_offset)
         q = tot[k]
         st.q[i] = q
-        st.P[i] = ti.static(self.gamma - 1.0) * q
+        st.P[i] = self.gamma_minus_1() * q
         st.rho[i] = tot[k + 2]
         a = 0.0
         if ti.static(not self.fixed_h):
@@ -65,7 +65,7 @@ class EnergySPH(GatherFormulation):
     @ti.func
     def force_pair(self, i, j, dx, r, grad):
         st = self.store
-        gm1 = ti.static(self.gamma - 1.0)
+        gm1 = self.gamma_minus_1()
         gi = self.own_gradient(dx, r, st.h[i])
         gj = self.own_gradient(dx, r, st.h[j])
         ui = st.up[i]

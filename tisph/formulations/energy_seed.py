@@ -42,13 +42,13 @@ class EnergySeedSPH(SymmetrisedFormulation):
         st = self.store
         y = self.volume_sum(tot)
         st.q[i] = y
-        st.P[i] = ti.static(self.gamma - 1.0) * y
+        st.P[i] = self.gamma_minus_1() * y
         st.rho[i] = y / st.up[i]
 
     @ti.func
     def force_pair(self, i, j, dx, r, grad):
         st = self.store
-        gm1 = ti.static(self.gamma - 1.0)
+        gm1 = self.gamma_minus_1()
         ui = st.up[i]
         uj = st.up[j]
         inv_qj = 1.0 / st.q[j]

@@ -25,7 +25,7 @@ class StandardSPH(SymmetrisedFormulation):
         st = self.store
         y = self.volume_sum(tot)
         st.rho[i] = y
-        st.P[i] = ti.static(self.gamma - 1.0) * y * st.up[i]
+        st.P[i] = self.gamma_minus_1() * y * st.up[i]
 
     @ti.func
     def force_pair(self, i, j, dx, r, grad):

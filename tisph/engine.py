@@ -1,0 +1,322 @@
+"""Compiled engines, built once per signature and shared by every run of a process.
+
+Taichi compiles a kernel of a ``@ti.data_oriented`` object once per object, and bakes in every
+Python value it reads (a particle count, a box length, gamma).  A :class:`Engine` therefore holds
+the Taichi objects of one kind of run (the particle store, neighbour grid, formulation,
+viscosity, conductivity, integrator and the two driver loops) and reads every quantity that
+changes from run to run from fields: the particle count and box (:class:`ParticleStore`), gamma
+and eta, the viscosity and conductivity coefficients, the time-step factors and the energy floor.
+What it compiles in is its :class:`EngineKey`: the formulation, kernel, dimension and precision
+and the options that change the code.
+
+:func:`acquire` hands a run a free engine of its key with room for its particles, building one
+only when there is none; :func:`release` (called when the run's
+:class:`tisph.simulation.Simulation` is closed or garbage-collected) makes it free again.  A
+second run of the same scene in a process therefore compiles nothing, and two runs alive at once
+never share an engine.  An engine sized for N particles runs any count up to N with the same
+results bit for bit as one sized exactly (every loop stops at the count; the grid's cell budget
+follows the count, not the capacity).  Across processes Taichi's offline cache
+(:func:`tisph.backend.init`) skips compilation for an engine of the same key and capacity.
+"""
+
+import gc
+import logging
+import time
+from dataclasses import dataclass
+from typing import Callable, Dict, List
+
+import taichi as ti
+
+from . import backend
+from .conductivity import PriceConductivity
+from .formulations import formulation_class
+from .integrator import Leapfrog
+from .kernels import get_kernel
+from .neighbours import NeighbourGrid
+from .particles import ParticleStore
+from .viscosity import MonaghanViscosity
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class EngineKey:
+    """What an engine compiles in: runs with equal keys share compiled kernels."""
+
+    formulation: str
+    kernel: str
+    dim: int
+    precision: str
+    viscous: bool  # alpha > 0
+    curl: bool  # the Balsara switch (2D/3D, viscous)
+    switch: bool  # the Morris & Monaghan time-dependent alpha_i (viscous)
+    conducting: bool  # Price (2008) conductivity on
+    h_continuous: bool
+    h_from: str
+    fixed_h: bool
+    guard: bool
+    track_candidates: bool
+    serial: bool  # light loops serial (small runs on the CPU, tisph.backend.serial_loops)
+
+    @classmethod
+    def of(cls, config, dim: int, n: int, track_candidates: bool = False) -> "EngineKey":
+        """The key of a run of ``config`` (a :class:`tisph.simulation.SimConfig`) with ``n`` particles."""
+        viscous = config.alpha > 0.0
+        active = backend.active()
+        return cls(formulation=config.formulation, kernel=config.kernel, dim=int(dim),
+                   precision=active.precision if active else "f64", viscous=viscous,
+                   curl=bool(config.balsara) and viscous and dim > 1,
+                   switch=bool(config.alpha_switch) and viscous, conducting=config.conductivity > 0.0,
+                   h_continuous=bool(config.h_continuous), h_from=config.h_from,
+                   fixed_h=bool(config.fixed_h), guard=bool(config.guard),
+                   track_candidates=bool(track_candidates), serial=backend.serial_loops(n))
+
+
+@ti.data_oriented
+class Engine:
+    """The Taichi objects and driver loops of one :class:`EngineKey`, for up to ``capacity`` particles.
+
+    Two driver loops, both gathers (each particle i sums its neighbours j into its own fields;
+    no float atomics in physics sums):
+
+    * density pass: y_i = sum_j omega_j Wbar_ij with a Newton proposal for H_i
+      (:meth:`density_pass`; with ``h_continuous`` :meth:`continuous_h` raises each proposal to
+      max_j (H_j - r_ij), docs/energy-form.md);
+    * force pass: the formulation's pair term, artificial viscosity, the Price (2008) artificial
+      conductivity when on (tisph.conductivity), and the signal velocity (:meth:`force_pass`).
+    """
+
+    def __init__(self, key: EngineKey, capacity: int):
+        self.key = key
+        self.capacity = int(capacity)
+        self.in_use = False
+        form_cls = formulation_class(key.formulation)
+        self.store = st = ParticleStore(self.capacity, key.dim, energy_density=form_cls.uses_energy_density,
+                                        curl=key.curl, gradh=form_cls.uses_gradh, alpha=key.switch)
+        self.kernel = get_kernel(key.kernel, key.dim)
+        # gamma, eta and the coefficients below are placeholders until configure()
+        self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h, h_from=key.h_from)
+        self.visc = MonaghanViscosity(st, 1.0, 3.0, key.curl, alpha_min=0.1 if key.switch else None,
+                                      serial=key.serial) if key.viscous else None
+        self.cond = PriceConductivity(st, 1.0) if key.conducting else None
+        self.integrator = Leapfrog(st, guard=key.guard, serial=key.serial)
+        self.grid = NeighbourGrid(st, track_candidates=key.track_candidates, serial=key.serial,
+                                  carry=((st.x, st.v, st.vp), (st.u, st.up, st.m, st.h, st.h_prev), (st.ids,)))
+        self._h_active = ti.field(ti.i8, self.capacity)  # H still moving in the current h iteration
+        self.serial_pairs = backend.one_thread()  # the pair loops too, when there is one thread
+        self._shared: Dict[str, object] = {}
+        self._build_loops()
+
+    def configure(self, config, state, u_floor: float) -> None:
+        """Load ``state`` and set every run-time constant of ``config`` for a new run."""
+        self.store.load(state)
+        self.grid.reset()
+        self.grid.cell_fraction = float(config.cell_fraction)
+        self.form.configure(config.gamma, config.eta)
+        if self.visc is not None:
+            self.visc.configure(config.alpha, config.beta, config.alpha_min if self.key.switch else None,
+                                config.alpha_decay)
+            self.visc.reset()
+        if self.cond is not None:
+            self.cond.configure(config.conductivity)
+        self.integrator.configure(cfl=config.cfl, acc_cfl=config.acc_cfl, u_floor=u_floor)
+        self.store.set_constants(beta=config.beta)  # the signal velocity's (also without viscosity)
+
+    def shared(self, name: str, build: Callable[[], object]):
+        """A helper object compiled against this engine's fields (e.g. a renderer), built once."""
+        if name not in self._shared:
+            self._shared[name] = build()
+        return self._shared[name]
+
+    # -- pair loops ---------------------------------------------------------------------------
+    def _build_loops(self) -> None:
+        form, visc, cond = self.form, self.visc, self.cond
+        st = self.store
+        d = self.key.dim
+        viscous = self.key.viscous
+        conducting = cond is not None
+
+        @ti.func
+        def add(a, b):
+            return a + b
+
+        @ti.func
+        def force_reduce(a, b):
+            out = a + b
+            out[d + 1] = ti.max(a[d + 1], b[d + 1])
+            return out
+
+        @ti.func
+        def force_body(i, j, dx, r):
+            out = ti.Vector([0.0] * (d + 2))
+            if r > 0.0:
+                grad = form.mean_gradient(i, j, dx, r)
+                fij = form.force_pair(i, j, dx, r, grad)
+                for k in ti.static(range(d + 1)):
+                    out[k] = fij[k]
+                c_i = st.cs[i]
+                c_j = st.cs[j]
+                w = (st.vp[i] - st.vp[j]).dot(dx) * (1.0 / r)
+                w_neg = ti.min(w, 0.0)
+                out[d + 1] = c_i + c_j - st.constant("beta") * w_neg
+                if ti.static(viscous):
+                    if w < 0.0:
+                        vij = visc.pair(i, j, dx, r, grad, c_i, c_j, w)
+                        for k in ti.static(range(d + 1)):
+                            out[k] += vij[k]
+                if ti.static(conducting):
+                    out[d] += cond.pair(i, j, dx, r, grad)
+            return out
+
+        @ti.func
+        def larger(a, b):
+            return ti.max(a, b)
+
+        @ti.func
+        def continuous_support(i, j, dx, r):
+            return st.h_next[j] - r
+
+        if self.key.h_continuous:
+            self._continuity_gather = self.grid.make_gather(continuous_support, larger)
+        self._density_gather = self.grid.make_gather(form.density_pair, add)
+        self._force_gather = self.grid.make_gather(force_body, force_reduce)
+
+    @ti.kernel
+    def density_pass(self, update_h: ti.i32, only_active: ti.i32, h_tol: ti.f64) -> (ti.f64, ti.f64, ti.i32):
+        """One gather of the density sums; returns (max |H_new/H - 1|, max H, particles summed).
+
+        With ``update_h`` each particle proposes a new H (Newton step, kept in ``store.h_next``
+        as the next step's first guess); a particle whose proposal differs from H by ``h_tol`` or
+        more is marked active and its proposal goes to ``store.scratch``, the others keep H there
+        (the caller accepts scratch as H, so every particle of this pass sees the same H_j).
+        With ``only_active`` just the active particles are summed again.
+        """
+        st = self.store
+        form = self.form
+        width = ti.static(form.density_width)
+        residual = 0.0
+        hmax = 0.0
+        summed = 0
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            ti.atomic_max(hmax, ti.cast(st.h[i], ti.f64))
+            if only_active and self._h_active[i] == 0:
+                continue
+            summed += 1
+            tot = self._density_gather(i, ti.Vector([0.0] * width))
+            y = tot[0]
+            form.finish_density(i, tot)
+            st.divv[i] = tot[2] / y
+            if ti.static(form.ncurl == 1):
+                st.curl[i] = ti.abs(tot[3]) / y
+            elif ti.static(form.ncurl == 3):
+                st.curl[i] = ti.sqrt(tot[3] ** 2 + tot[4] ** 2 + tot[5] ** 2) / y
+            c_i = form.sound_speed(i)
+            st.cs[i] = c_i
+            if ti.static(st.has_curl):
+                st.balsara[i] = self.visc.balsara_factor(i, c_i)
+            st.ngb[i] = ti.cast(tot[width - 1], ti.i32)
+            if update_h:
+                Hnew = form.newton_support(i, y, tot[1])
+                change = ti.cast(ti.abs(Hnew / st.h[i] - 1.0), ti.f64)
+                st.h_next[i] = Hnew
+                st.scratch[i] = st.h[i]
+                self._h_active[i] = ti.cast(0, ti.i8)
+                if change >= h_tol:
+                    st.scratch[i] = Hnew
+                    self._h_active[i] = ti.cast(1, ti.i8)
+                ti.atomic_max(residual, change)
+            else:
+                # fixed H, or the pass after an iteration that did not converge: the next step
+                # starts from this H, not from a proposal that failed
+                st.h_next[i] = st.h[i]
+        return residual, hmax, summed
+
+    @ti.kernel
+    def continuous_h(self) -> ti.f64:
+        """Raise every proposal H_i to max_j (H_j - r_ij) over its neighbours; returns max |H_new/H - 1|.
+
+        With |grad H| <= 1 the support of a particle next to a wider one reaches across the
+        contact, so its sums sample both sides (docs/energy-form.md).  One sweep is the whole
+        envelope: a j with H_j - r_ij > 0 has r_ij < H_j, so every pair that could raise H_i
+        is visited, and by the triangle inequality no chain of neighbours raises it further.
+        """
+        st = self.store
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            st.scratch[i] = ti.max(st.h_next[i], self._continuity_gather(i, ti.cast(0.0, st.real)))
+        residual = 0.0
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            st.h_next[i] = st.scratch[i]
+            ti.atomic_max(residual, ti.cast(ti.abs(st.scratch[i] / st.h[i] - 1.0), ti.f64))
+        return residual
+
+    @ti.kernel
+    def force_pass(self):
+        st = self.store
+        d = ti.static(self.key.dim)
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            tot = self._force_gather(i, ti.Vector([0.0] * (d + 2)))
+            a = ti.Vector([0.0] * d)
+            for k in ti.static(range(d)):
+                a[k] = tot[k]
+            st.acc[i] = a
+            st.udot[i] = tot[d]
+            st.vsig[i] = ti.max(tot[d + 1], 2.0 * st.cs[i])
+
+
+MIN_CAPACITY = 4096
+"""Particles a new engine holds at least: every small run (the tests, the tiny rungs of a ladder,
+a quick look at a scene) of one key then shares one engine, and, since Taichi's offline cache
+keys a kernel by its fields' sizes too, one cache entry across processes.  Larger runs get an
+engine of exactly their size (about 1 MB of fields per 4096 particles in 2D at f64)."""
+
+
+@dataclass
+class PoolStats:
+    """Engines built (each one a compilation, or an offline-cache load) and runs served."""
+
+    built: int = 0
+    reused: int = 0
+    build_seconds: float = 0.0
+
+
+_engines: Dict[EngineKey, List[Engine]] = {}
+stats = PoolStats()
+"""Counters of this process's engine pool (tests assert on ``built``)."""
+
+
+def _free(key: EngineKey, n: int):
+    fitting = [e for e in _engines.get(key, ()) if not e.in_use and e.capacity >= n]
+    return min(fitting, key=lambda e: e.capacity) if fitting else None
+
+
+def acquire(key: EngineKey, n: int, capacity: int = 0) -> Engine:
+    """A free engine of ``key`` with room for ``n`` particles, marked in use; built if none is free.
+
+    A new engine holds ``max(n, capacity, MIN_CAPACITY)`` particles: pass the largest count of a
+    series of runs (a convergence ladder) as ``capacity`` so that every run of the series fits the
+    first engine.
+    """
+    engine = _free(key, n)
+    if engine is None and any(e.in_use for e in _engines.get(key, ())):
+        gc.collect()  # a finished run caught in a reference cycle still holds its engine
+        engine = _free(key, n)
+    if engine is None:
+        t0 = time.perf_counter()
+        engine = Engine(key, max(int(n), int(capacity), MIN_CAPACITY))
+        _engines.setdefault(key, []).append(engine)
+        stats.built += 1
+        stats.build_seconds += time.perf_counter() - t0
+        log.debug("engine %d built for %s, capacity %d", stats.built, key, engine.capacity)
+    else:
+        stats.reused += 1
+    engine.in_use = True
+    return engine
+
+
+def release(engine: Engine) -> None:
+    """Make ``engine`` free for the next run of its key."""
+    engine.in_use = False

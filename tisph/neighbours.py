@@ -38,12 +38,14 @@ class GridError(RuntimeError):
 
 @ti.data_oriented
 class NeighbourGrid:
-    """Uniform periodic cell grid over ``box`` for the particles of ``store``.
+    """Uniform periodic cell grid over the store's box for the particles of ``store``.
 
-    ``cell_fraction`` sets the cell width relative to the median support radius; ``max_cells``
-    caps the number of cells (default N + 64: a cell one median support wide holds about
-    (2 eta)^d particles, so N cells leave a wide margin): when the ideal width would need more,
-    cells are widened, never overflowed.
+    ``box`` (optional) sets the store's box.  ``cell_fraction`` sets the cell width relative to
+    the median support radius; ``max_cells`` caps the number of cells (default N + 64 for the N
+    particles in use: a cell one median support wide holds about (2 eta)^d particles, so N cells
+    leave a wide margin): when the ideal width would need more, cells are widened, never
+    overflowed.  The cell fields are sized for the store's capacity, the cell budget follows the
+    particles in use, so a grid gives every run the cells a grid of its exact size would.
     """
 
     def __init__(self, store: ParticleStore, box=None, *, cell_fraction: float = 1.0,

@@ -14,6 +14,7 @@ restart files: --restart continues a run bit for bit (see README "Snapshots and 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import logging
 import math
@@ -664,6 +665,11 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     code = 0
     live = LiveView(ctx, args) if getattr(args, "gui", False) else None
     _catch_signals()
+    # what exists now (the engines' compiled kernels above all) is left out of the cyclic garbage
+    # collector's passes while the run steps: a full pass over it costs tens of milliseconds,
+    # which would land at random in the step times
+    gc.collect()
+    gc.freeze()
     try:
         if restart is None:
             for run in runs:
@@ -711,6 +717,7 @@ def execute(scene: Scene, params: Parameters, args) -> int:
         code = EXIT_INTERRUPTED
     finally:
         _STOP["stepping"] = False  # from here on a signal is recorded, the run finishes
+        gc.unfreeze()
     if not _STOP["hard"]:
         for run in runs:
             if not run.status.startswith("unstable"):

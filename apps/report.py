@@ -106,7 +106,7 @@ class ScenePlan:
     error: Optional[str]
     against: str
     t_end: Optional[float] = None
-    quick_t_end: float = 0.01  # long enough that the step count doubles along the quick ladder
+    quick_t_end: float = 0.01  # quick ladders: run times of tens of ms and up, growing 3x or more per rung
     sets: tuple = ()
     quick_sets: tuple = ()
     figure: Optional[Callable] = None
@@ -119,19 +119,19 @@ class ScenePlan:
 
 
 PLANS = (
-    ScenePlan("sod", 1, (200, 400, 800, 1600), (32, 64, 128), "L1_rho",
+    ScenePlan("sod", 1, (200, 400, 800, 1600), (32, 128, 512), "L1_rho",
               "exact Riemann solution (Toro ch. 4), volume-weighted L1 of rho over [0.5, 1.5], t = 0.2",
-              quick_t_end=0.02),
-    ScenePlan("contact", 1, (100, 200, 400, 800), (16, 32, 64), "max_dP",
-              "initial state: max |P/P0 - 1| at t = 1 (1:4 density jump)", quick_t_end=0.05),
+              quick_t_end=0.1),
+    ScenePlan("contact", 1, (100, 200, 400, 800), (16, 64, 256), "max_dP",
+              "initial state: max |P/P0 - 1| at t = 1 (1:4 density jump)", quick_t_end=0.2),
     ScenePlan("square", 2, (16, 24, 32, 48), (8, 16, 32), "rho_l1",
-              "initial state: mean |rho - rho_exact| at t = 2 (Saitoh & Makino 2013 square)", quick_t_end=0.05),
+              "initial state: mean |rho - rho_exact| at t = 2 (Saitoh & Makino 2013 square)", quick_t_end=0.2),
     ScenePlan("kh", 2, (16, 24, 32, 48), (8, 16, 32), "rel_error_M_t1.5",
-              "McNally et al. 2012 converged amplitude: |M(1.5) / 0.148 - 1|", t_end=1.5, quick_t_end=0.05,
+              "McNally et al. 2012 converged amplitude: |M(1.5) / 0.148 - 1|", t_end=1.5, quick_t_end=0.2,
               figure=_kh_amplitude, figure_name="M(1.5)", optional=True),
-    ScenePlan("blob", 2, (16, 24, 32, 48), (10, 14, 20), None,
+    ScenePlan("blob", 2, (16, 24, 32, 48), (10, 16, 28), None,
               "finest rung: |f - f_finest| of the surviving cloud fraction at 2 tau_KH",
-              sets=("blob.t_end_tau=2.0",), quick_sets=("blob.t_end_tau=2.0",), quick_t_end=0.02,
+              sets=("blob.t_end_tau=2.0",), quick_sets=("blob.t_end_tau=2.0",), quick_t_end=0.05,
               figure=_blob_fraction, figure_name="cloud fraction(2 tau_KH)",
               relative_to_finest=False, optional=True),
 )

@@ -48,8 +48,10 @@ def test_quick_report_has_a_row_per_scene_formulation_and_rung_and_its_time_grow
     assert keys == expected
     for r in rows:
         assert r["status"] == "ok"
-        if r["error"]:  # the finest blob rung is its own reference: no error of its own
-            assert 0.0 <= float(r["error"]) < 1.0
+        if r["scene"] in ("kh", "blob"):  # their figures are taken at t = 1.5 and 2 tau_KH
+            assert r["error"] == "" and r["figure"] == ""
+        else:
+            assert 0.0 < float(r["error"]) < 1.0
         assert float(r["wall_seconds"]) > 0.0
         assert float(r["startup_seconds"]) > 0.0
         assert float(r["momentum_drift"]) < 1e-12

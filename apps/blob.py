@@ -416,7 +416,8 @@ def finish(ctx) -> None:
             "seconds_per_image": timing["image_seconds"] / max(timing["images"], 1),
             "seconds_per_frame": timing["frame_seconds"] / max(timing["frames"], 1)}
     ctx.extra.setdefault("summary", {}).update(extra)
-    _plot_fraction(ctx)
+    if params["run.frames"]:  # --no-frames skips every picture, plots included
+        _plot_fraction(ctx)
 
 
 # -- cost under contrast -------------------------------------------------------------------------

@@ -52,7 +52,10 @@ def _outside_count(params) -> int:
 
 
 def finish(ctx):
-    """DIR/square.png: final particle positions, started inside the square (dark) or outside."""
+    """DIR/square.png: final particle positions, started inside the square (dark) or outside
+    (skipped with ``--no-frames``, like every other picture)."""
+    if not ctx.params["run.frames"]:
+        return
     import matplotlib
 
     matplotlib.use("Agg")

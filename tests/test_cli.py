@@ -98,3 +98,18 @@ def test_help_lists_every_option_and_parameter_with_defaults(capsys):
         assert flag in text
     assert "contact.density_ratio = 4.0" in text
     assert "sph.eta = 1.2" in text
+
+
+@pytest.mark.parametrize("scene_name, n", [("sod", 32), ("contact", 16), ("square", 8), ("kh", 8), ("blob", 10)])
+def test_no_frames_writes_no_picture_in_any_scene(scene_name, n, tmp_path):
+    """``--no-frames`` skips every picture a scene draws (frames, video, plots) and nothing else."""
+    import importlib
+
+    scene = importlib.import_module(f"tisph.apps.{scene_name}").SCENE
+    code = main(scene, ["--n", str(n), "--max-steps", "2", "--no-frames", "--quiet", "--out", str(tmp_path)])
+    assert code == 0
+    written = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_file())
+    pictures = [p for p in written if p.rsplit(".", 1)[-1] in ("png", "jpg", "mp4", "gif")]
+    assert pictures == [], f"{scene_name} wrote {pictures} under --no-frames"
+    assert "summary.json" in written and "config.toml" in written
+    assert json.loads((tmp_path / "summary.json").read_text())["scene"] == scene_name

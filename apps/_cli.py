@@ -2,10 +2,11 @@
 
     python -m tisph.apps.<scene> [--formulation F] [--kernel K] [--n N] [--t-end T]
         [--max-steps K] [--out DIR] [--no-frames] [--video PATH] [--set key=value ...]
-        [--snapshot-dt DT] [--restart SNAPSHOT]
+        [--snapshot-dt DT] [--restart SNAPSHOT] [--dry-run]
 
 Bad input gives a one-line error naming the bad value and exit status 2, before anything is
-written.  A run that goes unstable stops with a one-line diagnostic, status 1, and a
+written, and so does a run too large for the available memory (sized before it is generated,
+apps/_size.py; ``--dry-run`` prints the size and writes nothing).  A run that goes unstable stops with a one-line diagnostic, status 1, and a
 summary.json whose ``status`` says why.  SIGINT or SIGTERM stops a run at the end of its
 current step with a final snapshot and a summary.json with status "interrupted", exit status
 130.  Snapshots (DIR/snapshots/snapshot_NNNN.hdf5, at the end and every --snapshot-dt) are
@@ -148,6 +149,8 @@ def build_parser(scene: Scene) -> argparse.ArgumentParser:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override any parameter listed below (repeatable)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--dry-run", action="store_true",
+                        help="print the particle count, memory and a rough run time, and write nothing")
     from ._gui import gui_help
 
     parser.add_argument("--gui", action="store_true", help=gui_help())
@@ -611,6 +614,25 @@ def _resume_frames(directory: Path, count: int):
     return frames
 
 
+def check_size(scene: Scene, params: Parameters, runs: int, dry_run: bool) -> bool:
+    """Size the run before generating it (apps/_size.py): with ``dry_run`` print the size and return
+    True (nothing is written); raise BadInput when it would not fit in the available memory."""
+    from ._size import _gib, available_memory, estimate
+
+    try:
+        size = estimate(scene, params, runs)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    if dry_run:
+        print(f"{scene.name} at n = {params['run.n']}: {size.describe()}; nothing written")
+        return True
+    available = available_memory()
+    if available is not None and size.bytes > available:
+        raise BadInput(f"--n {params['run.n']}: about {size.particles:,} particles need about "
+                       f"{_gib(size.bytes)} of memory, but {_gib(available)} is available")
+    return False
+
+
 def execute(scene: Scene, params: Parameters, args) -> int:
     """Run a validated scene; returns the exit status."""
     from tisph import backend, engine as engines
@@ -623,11 +645,13 @@ def execute(scene: Scene, params: Parameters, args) -> int:
 
     check_gui(scene, params, args)
     wall0 = time.perf_counter()
+    formulations = ["standard", "energy"] if params["run.compare"] else [params["sph.formulation"]]
+    restart = getattr(args, "restart_snapshot", None)
+    if restart is None and check_size(scene, params, len(formulations), getattr(args, "dry_run", False)):
+        return 0
     built0 = engines.stats.built
     threads = params["run.threads"] or None
     backend.init(precision=params["run.precision"], threads=threads)
-    formulations = ["standard", "energy"] if params["run.compare"] else [params["sph.formulation"]]
-    restart = getattr(args, "restart_snapshot", None)
     try:
         if restart is not None:
             runs = [restore_run(scene, params, restart)]

@@ -1,5 +1,6 @@
 """The command-line contract: outputs of a run, one-line errors with exit status 2, unstable runs."""
 import json
+import re
 import subprocess
 import sys
 import tomllib
@@ -113,3 +114,37 @@ def test_no_frames_writes_no_picture_in_any_scene(scene_name, n, tmp_path):
     assert pictures == [], f"{scene_name} wrote {pictures} under --no-frames"
     assert "summary.json" in written and "config.toml" in written
     assert json.loads((tmp_path / "summary.json").read_text())["scene"] == scene_name
+
+
+@pytest.mark.parametrize("scene_name, n", [("sod", 400), ("contact", 200), ("square", 40), ("kh", 48), ("blob", 24)])
+def test_dry_run_sizes_the_run_and_writes_nothing(scene_name, n, tmp_path, capsys):
+    import importlib
+    import re
+
+    scene = importlib.import_module(f"tisph.apps.{scene_name}").SCENE
+    out = tmp_path / "run"
+    assert main(scene, ["--n", str(n), "--dry-run", "--out", str(out)]) == 0
+    assert not out.exists()
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    match = re.search(r"about ([\d,]+) particles, (.+) of memory, about ([\d,]+) steps and .* \(rough\); nothing written", line)
+    assert match, line
+    params = scene.parameters()
+    params.set("run.n", n)
+    actual = scene.build(params).n
+    assert abs(int(match.group(1).replace(",", "")) / actual - 1) < 0.05  # lattices: n^d to a few rows
+
+
+def test_a_run_too_large_for_the_memory_is_refused_before_it_generates_anything(tmp_path, capsys):
+    import time
+
+    from tisph.apps import kh
+
+    out = tmp_path / "huge"
+    t0 = time.perf_counter()
+    assert main(kh.SCENE, ["--n", "20000", "--out", str(out)]) == EXIT_BAD_INPUT
+    elapsed = time.perf_counter() - t0
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert re.match(r"error: --n 20000: about [\d,]+ particles need about [\d.]+ GiB of memory, but .* is available$", err), err
+    assert not out.exists()
+    assert elapsed < 20.0  # sized from a probe, not generated (7e8 particles would take minutes)

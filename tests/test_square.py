@@ -52,7 +52,7 @@ def test_the_energy_form_keeps_the_square_better_than_standard_sph(runs):
 
 
 def test_square_cli_writes_its_errors_and_picture(tmp_path, capsys):
-    code = _cli.main(square.SCENE, ["--n", "8", "--t-end", "0.01", "--no-frames", "--quiet",
+    code = _cli.main(square.SCENE, ["--n", "8", "--t-end", "0.01", "--quiet",
                                     "--formulation", "energy", "--out", str(tmp_path),
                                     "--set", "run.snapshots=false"])
     assert code == 0

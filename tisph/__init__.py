@@ -1,6 +1,19 @@
 """tisph: energy-form and standard SPH in Taichi.
 
-The library never calls ``ti.init`` at import; :mod:`tisph.backend` does that once.
+The library never calls ``ti.init`` at import; :mod:`tisph.backend` does that once.  Scripts
+start from :func:`scene`; the engine itself is :class:`tisph.simulation.Simulation`.
 """
 
 __version__ = "0.2.0"
+
+
+def scene(name: str, **options):
+    """A scene run built as ``python -m tisph.apps.<name>`` builds it, for scripts and notebooks.
+
+    ``name``: sod, contact, square, kh or blob.  Options: ``n``, ``formulation``, ``kernel``,
+    ``t_end``, ``compare``, ``set`` (a mapping of parameter overrides, the keys ``--help`` lists),
+    ``out`` and ``precision``; see :class:`tisph.apps.api.SceneRun` for what the run can do.
+    """
+    from .apps.api import SceneRun
+
+    return SceneRun(name, **options)

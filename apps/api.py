@@ -1,0 +1,171 @@
+"""The Python API: any scene by name, with exactly the command line's defaults, in a script.
+
+    import tisph
+
+    run = tisph.scene("kh", n=64, set={"kh.variant": "sharp"}, compare=True)
+    run.advance(1.5)                       # stops at t = 1.5 exactly
+    run.errors()                           # {"standard": {...}, "energy": {...}}, as in summary.json
+    run.series("M")["energy"]              # [(t, M), ...] at every output time passed
+    image = run.render("density", 256)     # (height, width) float64 array, 2D and 3D scenes
+    arrays = run.fields()                  # x, v, m, u, h, ids, rho, P (and q) in particle-id order
+    run.write_snapshot("kh.hdf5")          # a restart file, as the command line writes
+
+A :class:`SceneRun` takes the scene's parameters (``--help`` lists them) from the same table as
+``python -m tisph.apps.<scene>``: ``n``, ``formulation``, ``kernel``, ``t_end`` and ``compare``
+are the options of the same name, ``set`` a mapping of further ``key: value`` overrides, and the
+validation is the command line's.  Stepping follows the command line's own schedule:
+:meth:`SceneRun.advance` stops at every output time on its way (every ``run.output_dt``, where
+the scene records its diagnostics) and at the requested time, so a script that advances to
+``run.t_end`` computes what ``python -m tisph.apps.<scene> --no-frames`` computes, bit for bit.
+Scripts draw no frames; what a scene writes besides (KH's amplitude.csv, ...) goes to ``out``
+(default: a temporary directory removed with the run).
+"""
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+from typing import Optional
+
+from . import _cli
+
+
+class SceneRun:
+    """One or two formulations of a scene (see the module docstring)."""
+
+    def __init__(self, name: str, *, n: Optional[int] = None, formulation: Optional[str] = None,
+                 kernel: Optional[str] = None, t_end: Optional[float] = None, compare: bool = False,
+                 set: Optional[dict] = None, out=None, precision: str = "f64"):
+        import importlib
+
+        from tisph import backend
+        from tisph.simulation import Simulation
+
+        try:
+            self.scene = importlib.import_module(f"tisph.apps.{name}").SCENE
+        except ImportError:
+            raise ValueError(f"unknown scene {name!r}") from None
+        params = self.scene.parameters()
+        for key, value in (set or {}).items():
+            params.set(key, value)
+        for key, value in (("run.n", n), ("sph.formulation", formulation), ("sph.kernel", kernel),
+                           ("run.t_end", t_end)):
+            if value is not None:
+                params.set(key, value)
+        params.set("run.compare", bool(compare))
+        params.set("run.precision", precision)
+        params.set("run.frames", False)
+        _cli.validate_common(self.scene, params)
+        if self.scene.validate:
+            self.scene.validate(params)
+        self.params = params
+        backend.init(precision=precision)
+        self._scratch = None
+        if out is None:
+            self._scratch = tempfile.TemporaryDirectory(prefix=f"tisph-{name}-")
+            out = self._scratch.name
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        formulations = ["standard", "energy"] if compare else [params["sph.formulation"]]
+        state = self.scene.build(params)
+        runs = [_cli.Run(f, Simulation(state.copy(), _cli.sim_config(self.scene, params, f))) for f in formulations]
+        self.ctx = _cli.RunContext(self.scene, params, out, runs)
+        for run in runs:
+            run.sim.initialise()
+        if self.scene.on_output:
+            self.scene.on_output(self.ctx)
+
+    # -- stepping ---------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return min(run.sim.time for run in self.ctx.runs)
+
+    def advance(self, t: float, max_steps: int = 0) -> bool:
+        """Step every formulation to time ``t`` exactly, recording the scene's diagnostics at each
+        output time on the way; False when ``max_steps`` (total steps of a run, 0: no limit)
+        stopped it first.  InstabilityError propagates with the engine's diagnostic."""
+        if not math.isfinite(t) or t < self.time:
+            raise ValueError(f"advance to t = {t!r}: must be finite and >= the current time {self.time:g}")
+        progress = _cli.Progress("", 0.0, math.inf, quiet=True)
+        for t_next, k in self._stops(t):
+            for run in self.ctx.runs:
+                if not _cli._advance(self.ctx, run, t_next, max_steps, progress):
+                    return False
+            if k is not None:
+                self.ctx.time = t_next
+                self.ctx.output_index = k
+                if self.scene.on_output:
+                    self.scene.on_output(self.ctx)
+        return True
+
+    def _stops(self, t: float):
+        """The command line's stops in (now, t] (output times, with their index, and periodic
+        snapshot times, which cap the step there too), then t itself when it is none of them."""
+        last = self.time
+        for t_stop, k, _ in _cli.output_schedule(self.params, last):
+            if not _cli._passed(t_stop, t):  # beyond t
+                break
+            yield t_stop, k
+            last = t_stop
+        if not _cli._passed(t, last):
+            yield t, None
+
+    # -- results ------------------------------------------------------------------------------
+    @property
+    def simulations(self) -> dict:
+        """{formulation: tisph.simulation.Simulation}."""
+        return {run.formulation: run.sim for run in self.ctx.runs}
+
+    def errors(self) -> dict:
+        """{formulation: the scene's errors now}, the ``errors`` of summary.json."""
+        return {run.formulation: self.scene.evaluate(run, self.params) for run in self.ctx.runs}
+
+    def series(self, name: str) -> dict:
+        """{formulation: [(t, value), ...]} of a diagnostic the scene records at output times
+        (KH: "M"; blob: "cloud_mass")."""
+        return {run.formulation: list(run.series.get(name, [])) for run in self.ctx.runs}
+
+    def _sim(self, formulation: Optional[str]):
+        sims = self.simulations
+        if formulation is None:
+            if len(sims) > 1:
+                raise ValueError(f"name the formulation: this run has {', '.join(sims)}")
+            return next(iter(sims.values()))
+        if formulation not in sims:
+            raise ValueError(f"this run has no formulation {formulation!r} (it has {', '.join(sims)})")
+        return sims[formulation]
+
+    def fields(self, formulation: Optional[str] = None) -> dict:
+        """Particle arrays in particle-id order: x, v, m, u, h, ids and rho, P (q for the energy forms)."""
+        sim = self._sim(formulation)
+        state = sim.state()
+        out = {"x": state.x, "v": state.v, "m": state.m, "u": state.u, "h": state.h, "ids": state.ids}
+        out.update({k: v for k, v in sim.derived().items() if k in ("rho", "P", "q")})
+        return out
+
+    def render(self, field: str = "density", resolution=512, *, formulation: Optional[str] = None, **options):
+        """An SPH image of a 2D or 3D run (tisph.render.Renderer.render: ``z``, ``window``, ``normalise``)."""
+        from tisph.render import Renderer
+
+        return Renderer(self._sim(formulation)).render(field, resolution, **options)
+
+    def write_snapshot(self, path, formulation: Optional[str] = None) -> Path:
+        """A snapshot of one formulation's run (SWIFT layout, a restart file)."""
+        from tisph import io
+
+        return io.write_simulation_snapshot(Path(path), self._sim(formulation),
+                                            parameters=self.params.flat_colon(), code={"Scene": self.scene.name})
+
+    def close(self) -> None:
+        """Give the engines back (done on garbage collection anyway) and remove the scratch directory."""
+        for run in self.ctx.runs:
+            run.sim.close()
+        if self._scratch is not None:
+            self._scratch.cleanup()
+            self._scratch = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

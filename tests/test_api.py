@@ -1,0 +1,73 @@
+"""The Python API (tisph.scene) computes what the command line computes."""
+import json
+import runpy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tisph
+from tisph.apps import _cli, kh, sod
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_api_and_cli_give_the_same_sod_errors_bit_for_bit(tmp_path, capsys):
+    assert _cli.main(sod.SCENE, ["--n", "100", "--no-frames", "--quiet", "--out", str(tmp_path)]) == 0
+    cli = json.loads((tmp_path / "summary.json").read_text())
+    with tisph.scene("sod", n=100) as run:
+        assert run.advance(run.params["run.t_end"])
+        assert run.time == cli["t_end"]
+        errors = run.errors()["energy"]
+        steps = run.simulations["energy"].stats.steps
+    assert steps == cli["steps"]
+    assert errors == cli["errors"]
+
+
+def test_api_and_cli_give_the_same_kh_amplitude_series(tmp_path):
+    argv = ["--n", "16", "--t-end", "0.4", "--compare", "--no-frames", "--quiet", "--out", str(tmp_path)]
+    assert _cli.main(kh.SCENE, argv) == 0
+    cli = json.loads((tmp_path / "summary.json").read_text())
+    with tisph.scene("kh", n=16, t_end=0.4, compare=True) as run:
+        assert run.advance(0.4)
+        series = run.series("M")
+        errors = run.errors()
+    for f in ("standard", "energy"):
+        times = [t for t, _ in series[f]]
+        assert len(times) == 17 and times == cli["amplitude"]["t"]  # every output time on the way (0.025)
+        assert [m for _, m in series[f]] == cli["amplitude"][f]
+        for key, value in errors[f].items():
+            assert value == cli["errors"][f"{f}.{key}"]
+
+
+def test_advance_stops_exactly_and_reads_fields_and_images():
+    with tisph.scene("kh", n=16, formulation="energy") as run:
+        assert run.advance(0.137)
+        sim = run.simulations["energy"]
+        assert sim.time == 0.137
+        arrays = run.fields()
+        assert arrays["x"].shape == (sim.n, 2) and np.all(np.diff(arrays["ids"]) > 0)
+        assert set(arrays) >= {"x", "v", "m", "u", "h", "ids", "rho", "P", "q"}
+        image = run.render("density", 64)
+        assert image.shape == (64, 64) and np.all(image > 0)
+        # the density image integrates to the total mass (periodic unit box)
+        assert abs(image.mean() / arrays["m"].sum() - 1.0) < 0.02
+        with pytest.raises(ValueError, match="must be finite and >= the current time"):
+            run.advance(0.1)
+
+
+def test_api_bad_input_is_the_command_lines_error():
+    with pytest.raises(ValueError, match="unknown scene 'nope'"):
+        tisph.scene("nope")
+    with pytest.raises(ValueError, match="gamma must be > 1"):
+        tisph.scene("sod", set={"sod.gamma": 1.0})
+    with pytest.raises(ValueError, match="unknown parameter 'sph.nope'"):
+        tisph.scene("kh", set={"sph.nope": 1})
+
+
+def test_the_example_script_runs(tmp_path):
+    namespace = runpy.run_path(str(EXAMPLES / "kh_script.py"), run_name="not_main")
+    amplitude = namespace["main"](16, str(tmp_path / "kh.png"))
+    assert set(amplitude) == {"standard", "energy"}
+    assert all(0.0 < m < 1.0 for m in amplitude.values())
+    assert (tmp_path / "kh.png").stat().st_size > 1000

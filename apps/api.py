@@ -9,6 +9,7 @@
     image = run.render("density", 256)     # (height, width) float64 array, 2D and 3D scenes
     arrays = run.fields()                  # x, v, m, u, h, ids, rho, P (and q) in particle-id order
     run.write_snapshot("kh.hdf5")          # a restart file, as the command line writes
+    later = tisph.restart("kh", "kh.hdf5")  # continues it bit for bit
 
 A :class:`SceneRun` takes the scene's parameters (``--help`` lists them) from the same table as
 ``python -m tisph.apps.<scene>``: ``n``, ``formulation``, ``kernel``, ``t_end`` and ``compare``
@@ -35,7 +36,7 @@ class SceneRun:
 
     def __init__(self, name: str, *, n: Optional[int] = None, formulation: Optional[str] = None,
                  kernel: Optional[str] = None, t_end: Optional[float] = None, compare: bool = False,
-                 set: Optional[dict] = None, out=None, precision: str = "f64"):
+                 set: Optional[dict] = None, out=None, precision: str = "f64", restart=None):
         import importlib
 
         from tisph import backend
@@ -46,6 +47,7 @@ class SceneRun:
         except ImportError:
             raise ValueError(f"unknown scene {name!r}") from None
         params = self.scene.parameters()
+        snapshot = _cli.load_restart(self.scene, params, str(restart)) if restart is not None else None
         for key, value in (set or {}).items():
             params.set(key, value)
         for key, value in (("run.n", n), ("sph.formulation", formulation), ("sph.kernel", kernel),
@@ -58,6 +60,8 @@ class SceneRun:
         _cli.validate_common(self.scene, params)
         if self.scene.validate:
             self.scene.validate(params)
+        if snapshot is not None:
+            _cli.check_restart(self.scene, params, snapshot)
         self.params = params
         backend.init(precision=precision)
         self._scratch = None
@@ -66,6 +70,11 @@ class SceneRun:
             out = self._scratch.name
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
+        if snapshot is not None:
+            self.ctx = _cli.RunContext(self.scene, params, out, [_cli.restore_run(self.scene, params, snapshot)])
+            self.ctx.time = self.time
+            self.ctx.output_index = _cli.last_output_index(params, self.time)
+            return
         formulations = ["standard", "energy"] if compare else [params["sph.formulation"]]
         state = self.scene.build(params)
         runs = [_cli.Run(f, Simulation(state.copy(), _cli.sim_config(self.scene, params, f))) for f in formulations]
@@ -83,7 +92,10 @@ class SceneRun:
     def advance(self, t: float, max_steps: int = 0) -> bool:
         """Step every formulation to time ``t`` exactly, recording the scene's diagnostics at each
         output time on the way; False when ``max_steps`` (total steps of a run, 0: no limit)
-        stopped it first.  InstabilityError propagates with the engine's diagnostic."""
+        stopped it first.  InstabilityError propagates with the engine's diagnostic.
+
+        Where ``t`` is an output time k output_dt to within 1e-12, the run stops at k output_dt
+        as the command line does (0.15 is 6 x 0.025 = 0.15000000000000002 there)."""
         if not math.isfinite(t) or t < self.time:
             raise ValueError(f"advance to t = {t!r}: must be finite and >= the current time {self.time:g}")
         progress = _cli.Progress("", 0.0, math.inf, quiet=True)
@@ -150,11 +162,16 @@ class SceneRun:
         return Renderer(self._sim(formulation)).render(field, resolution, **options)
 
     def write_snapshot(self, path, formulation: Optional[str] = None) -> Path:
-        """A snapshot of one formulation's run (SWIFT layout, a restart file)."""
+        """A snapshot of one formulation's run (SWIFT layout), a restart file for
+        :func:`tisph.restart` and ``--restart`` alike."""
         from tisph import io
 
-        return io.write_simulation_snapshot(Path(path), self._sim(formulation),
-                                            parameters=self.params.flat_colon(), code={"Scene": self.scene.name})
+        sim = self._sim(formulation)
+        run = next(r for r in self.ctx.runs if r.sim is sim)
+        runner = {"scene": self.scene.name, "formulation": run.formulation, "snapshot_index": run.snapshot_index,
+                  "stalled": run.stalled, "series": run.series}
+        return io.write_simulation_snapshot(Path(path), sim, parameters=self.params.flat_colon(),
+                                            code={"Scene": self.scene.name}, runner=runner)
 
     def close(self) -> None:
         """Give the engines back (done on garbage collection anyway) and remove the scratch directory."""

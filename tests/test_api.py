@@ -71,3 +71,20 @@ def test_the_example_script_runs(tmp_path):
     assert set(amplitude) == {"standard", "energy"}
     assert all(0.0 < m < 1.0 for m in amplitude.values())
     assert (tmp_path / "kh.png").stat().st_size > 1000
+
+
+def test_a_snapshot_written_by_a_script_restarts_bit_for_bit(tmp_path):
+    with tisph.scene("kh", n=16, t_end=0.3, formulation="energy") as run:
+        run.advance(0.15)
+        path = run.write_snapshot(tmp_path / "kh.hdf5")
+        run.advance(0.3)
+        straight, series = run.fields(), run.series("M")["energy"]
+    with tisph.restart("kh", path) as again:
+        assert again.time == pytest.approx(0.15, abs=1e-15)  # output 6 at 6 x 0.025
+        again.advance(0.3)
+        resumed, series_again = again.fields(), again.series("M")["energy"]
+    for key in ("x", "v", "u", "h", "rho"):
+        assert np.array_equal(resumed[key], straight[key]), key
+    assert series_again == series
+    with pytest.raises(ValueError, match="is from a 'kh' run, not 'sod'"):
+        tisph.restart("sod", path)

@@ -17,3 +17,12 @@ def scene(name: str, **options):
     from .apps.api import SceneRun
 
     return SceneRun(name, **options)
+
+
+def restart(name: str, snapshot, **options):
+    """The run stored in ``snapshot`` (written by a run of scene ``name``, from the command line or
+    :meth:`tisph.apps.api.SceneRun.write_snapshot`), ready to continue it bit for bit.  Options as
+    for :func:`scene` override the stored parameters."""
+    from .apps.api import SceneRun
+
+    return SceneRun(name, restart=snapshot, **options)

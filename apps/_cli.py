@@ -20,7 +20,6 @@ import json
 import logging
 import math
 import os
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -34,9 +33,7 @@ from tisph.formulations import FORMULATIONS
 from tisph.kernels import KERNEL_NAMES
 from tisph.params import Parameters, to_toml
 
-EXIT_BAD_INPUT = 2
-EXIT_UNSTABLE = 1
-EXIT_INTERRUPTED = 130
+from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput  # noqa: F401 (re-exported)
 
 SPH_DEFAULTS = {
     "sph.formulation": "energy",
@@ -77,10 +74,6 @@ RUN_DEFAULTS = {
     "run.snapshots": True,
     "run.snapshot_dt": 0.0,
 }
-
-
-class BadInput(ValueError):
-    """Raised for any invalid command-line value; becomes a one-line error and exit status 2."""
 
 
 @dataclass
@@ -287,36 +280,7 @@ class RunContext:
     output_index: int = 0
     time: float = 0.0
     extra: dict = field(default_factory=dict)
-
-
-class _Interrupted(Exception):
-    pass
-
-
-# The first SIGINT / SIGTERM asks the run to stop at the next step boundary (so the final
-# snapshot holds a consistent state); a second one while stepping stops it at once.  While the
-# run finishes (final snapshot, summary, video) signals are only recorded.
-_STOP = {"signal": None, "hard": False, "stepping": False, "previous": {}}
-
-
-def _on_signal(signum, frame):
-    name = signal.Signals(signum).name
-    first = _STOP["signal"] is None
-    _STOP["signal"] = _STOP["signal"] or name
-    if _STOP["stepping"] and not first:
-        _STOP["hard"] = True
-        raise _Interrupted(name)
-
-
-def _catch_signals() -> None:
-    _STOP.update(signal=None, hard=False, stepping=True)
-    _STOP["previous"] = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-
-
-def _release_signals() -> None:
-    for s, handler in _STOP["previous"].items():
-        signal.signal(s, handler)
-    _STOP.update(previous={}, stepping=False)
+    stop: object = None  # tisph.run.StopSignals of the run (None: signals are not watched)
 
 
 class Progress:
@@ -420,92 +384,34 @@ def write_summary(ctx: RunContext, wall: float) -> dict:
 
 
 def _advance(ctx: RunContext, run: Run, t_target: float, max_steps: int, progress: Progress) -> bool:
-    """Step ``run`` to ``t_target`` (or max_steps); False when max_steps stopped it first.
+    """Step ``run`` to ``t_target`` (or max_steps) with :func:`tisph.run.advance`; False when
+    max_steps stopped it first.  A time step collapsed so far that finishing would take more than
+    ``run.max_projected_steps`` further steps stops the run as unstable."""
+    from tisph.run import advance
 
-    A run whose time step has collapsed so far that finishing would take more than
-    ``run.max_projected_steps`` further steps (for 100 steps in a row) is stopped as unstable
-    instead of appearing to hang.
-    """
-    from tisph.integrator import InstabilityError
-
-    sim = run.sim
-    eps = 1e-12 * max(1.0, abs(t_target))
-    t_end = ctx.params["run.t_end"]
-    limit = ctx.params["run.max_projected_steps"]
-    while sim.time < t_target - eps:
-        if _STOP["signal"]:
-            raise _Interrupted(_STOP["signal"])
-        if max_steps and sim.stats.steps >= max_steps:
-            return False
-        t0 = time.perf_counter()
-        dt_cfl = sim.timestep()
-        if limit and (t_end - sim.time) > limit * dt_cfl:
-            run.stalled += 1
-            if run.stalled >= 100:
-                raise InstabilityError(
-                    f"time step collapsed at step {sim.stats.steps}, t = {sim.time:.6g}: dt = {dt_cfl:.3e} "
-                    f"would need {(t_end - sim.time) / dt_cfl:.1e} more steps")
-        else:
-            run.stalled = 0
-        dt = min(dt_cfl, t_target - sim.time)
-        sim.step(dt)
-        run.step_seconds += time.perf_counter() - t0
-        progress.update(sim.time, sim.stats.steps, dt)
-    return True
+    reached, run.stalled, seconds = advance(
+        run.sim, t_target, max_steps=max_steps, stop=ctx.stop, t_end=ctx.params["run.t_end"],
+        max_projected_steps=ctx.params["run.max_projected_steps"], stalled=run.stalled,
+        on_step=lambda sim, dt: progress.update(sim.time, sim.stats.steps, dt))
+    run.step_seconds += seconds
+    return reached
 
 
 # -- snapshots and restart -----------------------------------------------------------------------
 
-def _passed(t: float, t_now: float) -> bool:
-    """Whether a run at ``t_now`` has reached the stop time ``t`` (the tolerance of _advance)."""
-    return not (t_now < t - 1e-12 * max(1.0, abs(t)))
-
-
 def output_schedule(params: Parameters, t_start: float = 0.0):
-    """The stop times after ``t_start`` in order, as (t, output index or None, snapshot due).
+    """The run's stop times after ``t_start`` (:func:`tisph.run.output_schedule` of its parameters)."""
+    from tisph.run import output_schedule as schedule
 
-    Output k is at min(t_end, k output_dt), periodic snapshots at j snapshot_dt < t_end (the
-    final snapshot is written after the last step).  The runner caps dt at every stop time, so
-    each time is a product, never a running sum: a restarted run stops at exactly the times the
-    uninterrupted one did, which bitwise restarts need.
-    """
-    t_end, out_dt = params["run.t_end"], params["run.output_dt"]
-    snap_dt = params["run.snapshot_dt"] if params["run.snapshots"] else 0.0
-    if t_end <= 0:
-        return
-    n_out = max(1, int(math.ceil(t_end / out_dt - 1e-9)))
-    k = max(1, int(t_start / out_dt) - 1)
-    while k <= n_out and _passed(min(t_end, k * out_dt), t_start):
-        k += 1
-    j = max(1, int(t_start / snap_dt) - 1) if snap_dt > 0 else 1
-    while snap_dt > 0 and _passed(j * snap_dt, t_start):
-        j += 1
-    while True:
-        t_out = min(t_end, k * out_dt) if k <= n_out else math.inf
-        t_snap = j * snap_dt if snap_dt > 0 and not _passed(t_end, j * snap_dt) else math.inf
-        if t_out == math.inf and t_snap == math.inf:
-            return
-        if t_out < math.inf and t_snap < math.inf and _passed(t_out, t_snap) and _passed(t_snap, t_out):
-            yield t_out, k, True
-            k, j = k + 1, j + 1
-        elif t_out < t_snap:
-            yield t_out, k, False
-            k += 1
-        else:
-            yield t_snap, None, True
-            j += 1
+    snapshot_dt = params["run.snapshot_dt"] if params["run.snapshots"] else 0.0
+    return schedule(params["run.t_end"], params["run.output_dt"], snapshot_dt, t_start)
 
 
 def last_output_index(params: Parameters, t: float) -> int:
     """Index of the last output time a run at time ``t`` has passed (0: only the initial one)."""
-    t_end, out_dt = params["run.t_end"], params["run.output_dt"]
-    if t_end <= 0:
-        return 0
-    n_out = max(1, int(math.ceil(t_end / out_dt - 1e-9)))
-    k = 0
-    while k < n_out and _passed(min(t_end, (k + 1) * out_dt), t):
-        k += 1
-    return k
+    from tisph.run import last_output_index as last
+
+    return last(params["run.t_end"], params["run.output_dt"], t)
 
 
 def write_run_snapshot(ctx: RunContext, run: Run) -> Optional[Path]:
@@ -582,6 +488,7 @@ def check_restart(scene: Scene, params: Parameters, snapshot) -> None:
 def restore_run(scene: Scene, params: Parameters, snapshot) -> Run:
     """The Run stored in a snapshot, ready for its next step (no initialise: bitwise restart)."""
     from tisph import io
+    from tisph.run import passed
 
     formulation = params["sph.formulation"]
     sim = io.simulation_from_snapshot(snapshot, sim_config(scene, params, formulation))
@@ -590,7 +497,7 @@ def restore_run(scene: Scene, params: Parameters, snapshot) -> Run:
     # repeats the outputs after the last one it passed, so their records are dropped
     k_last = last_output_index(params, sim.time)
     t_last = min(params["run.t_end"], k_last * params["run.output_dt"]) if k_last else 0.0
-    series = {k: [tuple(p) for p in v if _passed(float(p[0]), t_last)] for k, v in runner.get("series", {}).items()}
+    series = {k: [tuple(p) for p in v if passed(float(p[0]), t_last)] for k, v in runner.get("series", {}).items()}
     run = Run(formulation, sim, stalled=int(runner.get("stalled", 0)), series=series,
               snapshot_index=int(runner.get("snapshot_index", -1)) + 1, restarted_from=str(snapshot.path),
               restart_steps=sim.stats.steps)
@@ -635,10 +542,21 @@ def check_size(scene: Scene, params: Parameters, runs: int, dry_run: bool) -> bo
 
 def execute(scene: Scene, params: Parameters, args) -> int:
     """Run a validated scene; returns the exit status."""
+    from tisph.run import StopSignals
+
+    stop = StopSignals()
+    try:
+        return _execute(scene, params, args, stop)
+    finally:
+        stop.__exit__()  # the previous signal handlers, whatever happened
+
+
+def _execute(scene: Scene, params: Parameters, args, stop) -> int:
     from tisph import backend, engine as engines
     from tisph.atomic import atomic_write_text
     from tisph.integrator import InstabilityError
     from tisph.neighbours import GridError
+    from tisph.run import Interrupted
     from tisph.simulation import Simulation
 
     from ._gui import STOPPED_BY_USER, LiveView, StoppedByUser, check_gui
@@ -665,7 +583,7 @@ def execute(scene: Scene, params: Parameters, args) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise BadInput(f"cannot create output directory {str(out)!r}: {exc.strerror}") from None
-    ctx = RunContext(scene, params, out, runs)
+    ctx = RunContext(scene, params, out, runs, stop=stop)
     # set-up before the first pass: initial state and engines (a new engine compiles during
     # the initial passes and first step, which the step time then includes)
     ctx.extra.setdefault("summary", {}).update(
@@ -687,8 +605,8 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     t_end = params["run.t_end"]
     max_steps = params["run.max_steps"]
     code = 0
-    live = LiveView(ctx, args) if getattr(args, "gui", False) else None
-    _catch_signals()
+    live = LiveView(ctx, args, advance=_advance, write_snapshot=write_run_snapshot) if getattr(args, "gui", False) else None
+    stop.__enter__()
     # what exists now (the engines' compiled kernels above all) is left out of the cyclic garbage
     # collector's passes while the run steps: a full pass over it costs tens of milliseconds,
     # which would land at random in the step times
@@ -734,15 +652,15 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     except StoppedByUser:
         for run in runs:
             run.status = STOPPED_BY_USER
-    except (KeyboardInterrupt, _Interrupted):
+    except (KeyboardInterrupt, Interrupted):
         for run in runs:
             run.status = "interrupted"
-        print(f"interrupted ({_STOP['signal'] or 'SIGINT'}): writing the final snapshot and summary", file=sys.stderr)
+        print(f"interrupted ({stop.signal or 'SIGINT'}): writing the final snapshot and summary", file=sys.stderr)
         code = EXIT_INTERRUPTED
     finally:
-        _STOP["stepping"] = False  # from here on a signal is recorded, the run finishes
+        stop.finishing()  # from here on a signal is recorded, the run finishes
         gc.unfreeze()
-    if not _STOP["hard"]:
+    if not stop.hard:
         for run in runs:
             if not run.status.startswith("unstable"):
                 write_run_snapshot(ctx, run)
@@ -758,17 +676,17 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     ctx.extra["errors"] = errors
     if scene.finish:
         scene.finish(ctx)
-    if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not _STOP["signal"]:
+    if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not stop.signal:
         from tisph.video import encode_mp4
 
         encode_mp4(ctx.frames, ctx.video, fps=params["run.fps"])
-    if _STOP["signal"] and code in (0, EXIT_INTERRUPTED):
+    if stop.signal and code in (0, EXIT_INTERRUPTED):
         for run in runs:
             run.status = "interrupted"
         code = EXIT_INTERRUPTED
     wall = time.perf_counter() - wall0
     summary = write_summary(ctx, wall)
-    _release_signals()
+    stop.__exit__()
     if not args.quiet:
         for form, errs in errors.items():
             text = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in errs.items())
@@ -789,5 +707,3 @@ def main(scene: Scene, argv=None) -> int:
     except BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    finally:
-        _release_signals()

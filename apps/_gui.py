@@ -40,7 +40,9 @@ from typing import Optional
 
 import numpy as np
 
-from . import _cli
+from tisph.run import passed
+
+from ._errors import BadInput
 
 log = logging.getLogger(__name__)
 
@@ -115,15 +117,15 @@ def check_gui(scene, params, args) -> None:
     """Validate --gui / --hold before anything is written; raises BadInput (exit status 2)."""
     gui = getattr(args, "gui", False)
     if getattr(args, "hold", False) and not gui:
-        raise _cli.BadInput("--hold keeps the --gui window open; it needs --gui")
+        raise BadInput("--hold keeps the --gui window open; it needs --gui")
     if not gui:
         return
     dim = scene.dim(params)
     if dim < 2:
-        raise _cli.BadInput(f"--gui shows 2D and 3D scenes; {scene.name} is {dim}D")
+        raise BadInput(f"--gui shows 2D and 3D scenes; {scene.name} is {dim}D")
     problem = display_problem()
     if problem:
-        raise _cli.BadInput(f"--gui needs a display, but {problem} "
+        raise BadInput(f"--gui needs a display, but {problem} "
                             "(run without --gui to write frames offscreen)")
 
 
@@ -163,8 +165,12 @@ class LiveView:
     ``close(hold)`` ends the session (with ``hold`` the window stays until q).
     """
 
-    def __init__(self, ctx, args):
+    def __init__(self, ctx, args, *, advance, write_snapshot):
+        """``advance(ctx, run, t_target, max_steps, progress)`` and ``write_snapshot(ctx, run)``
+        are the runner's (the window steps and saves runs the way the runner does)."""
         self.ctx = ctx
+        self._advance = advance
+        self._write_snapshot = write_snapshot
         self.quiet = bool(getattr(args, "quiet", False))
         self.resolution = int(ctx.params["run.resolution"])
         name = ctx.scene.name
@@ -223,7 +229,7 @@ class LiveView:
         try:
             self.gui = ti.GUI(self.title, res=self.size, background_color=0x000000)
         except RuntimeError as exc:
-            raise _cli.BadInput(f"--gui could not open a window: {exc}") from None
+            raise BadInput(f"--gui could not open a window: {exc}") from None
         self._present(frame)
 
     def _frame(self) -> np.ndarray:
@@ -362,7 +368,7 @@ class LiveView:
             self.say("snapshots are off (run.snapshots = false)")
             return
         for run in self.ctx.runs:
-            path = _cli.write_run_snapshot(self.ctx, run)
+            path = self._write_snapshot(self.ctx, run)
             if path is not None:
                 self.say(f"snapshot {path} at {self._where()}")
 
@@ -383,13 +389,13 @@ class LiveView:
             self.running_since = t0
         for run in self.ctx.runs:
             sim = run.sim
-            if _cli._passed(t_target, sim.time) or (max_steps and sim.stats.steps >= max_steps):
+            if passed(t_target, sim.time) or (max_steps and sim.stats.steps >= max_steps):
                 continue
             cap = sim.stats.steps + 1
             if max_steps:
                 cap = min(cap, max_steps)
             time_before = sim.time
-            _cli._advance(self.ctx, run, t_target, cap, progress)
+            self._advance(self.ctx, run, t_target, cap, progress)
             self.last_dt[run.formulation] = sim.time - time_before
             self.particle_steps += sim.n
         elapsed = time.perf_counter() - t0
@@ -408,8 +414,8 @@ class LiveView:
 
     def _idle(self) -> None:
         """While paused: keep the window responsive, then wait for the next poll."""
-        if _cli._STOP["signal"]:
-            raise _cli._Interrupted(_cli._STOP["signal"])
+        if self.ctx.stop is not None:
+            self.ctx.stop.check()
         self._show(self.last_frame)
         self._rate_mark = (time.perf_counter(), self.particle_steps)
         self.rate = 0.0
@@ -424,7 +430,7 @@ class LiveView:
         if self.gui is None:
             self._open()
         while True:
-            pending = [r for r in self.ctx.runs if not _cli._passed(t_target, r.sim.time)]
+            pending = [r for r in self.ctx.runs if not passed(t_target, r.sim.time)]
             if not pending:
                 return True
             if max_steps and all(r.sim.stats.steps >= max_steps for r in pending):

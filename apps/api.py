@@ -28,6 +28,8 @@ import tempfile
 from pathlib import Path
 from typing import Optional
 
+from tisph.run import passed
+
 from . import _cli
 
 
@@ -115,11 +117,11 @@ class SceneRun:
         snapshot times, which cap the step there too), then t itself when it is none of them."""
         last = self.time
         for t_stop, k, _ in _cli.output_schedule(self.params, last):
-            if not _cli._passed(t_stop, t):  # beyond t
+            if not passed(t_stop, t):  # beyond t
                 break
             yield t_stop, k
             last = t_stop
-        if not _cli._passed(t, last):
+        if not passed(t, last):
             yield t, None
 
     # -- results ------------------------------------------------------------------------------

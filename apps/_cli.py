@@ -1,7 +1,7 @@
 """The shared command line of every scene (a contract: scripts and the README rely on it).
 
     python -m tisph.apps.<scene> [--formulation F] [--kernel K] [--n N] [--t-end T]
-        [--max-steps K] [--out DIR] [--no-frames] [--video PATH] [--set key=value ...]
+        [--max-steps K] [--max-wall S] [--out DIR] [--no-frames] [--video PATH] [--set key=value ...]
         [--snapshot-dt DT] [--restart SNAPSHOT] [--dry-run]
 
 Bad input gives a one-line error naming the bad value and exit status 2, before anything is
@@ -62,6 +62,7 @@ RUN_DEFAULTS = {
     "run.n": 100,
     "run.t_end": 1.0,
     "run.max_steps": 0,
+    "run.max_wall_seconds": 0.0,
     "run.output_dt": 0.1,
     "run.frames": True,
     "run.fps": 24,
@@ -128,6 +129,8 @@ def build_parser(scene: Scene) -> argparse.ArgumentParser:
     parser.add_argument("--n", metavar="N", help=f"resolution: particles per unit length (default: {params['run.n']})")
     parser.add_argument("--t-end", metavar="T", help=f"end time (default: {params['run.t_end']})")
     parser.add_argument("--max-steps", metavar="K", help="stop after K steps (default: 0 = no limit)")
+    parser.add_argument("--max-wall", metavar="S", help="stop at the first step boundary S seconds after the run "
+                                                        "started, with a final snapshot (default: 0 = no limit)")
     parser.add_argument("--out", metavar="DIR", default=f"out/{scene.name}",
                         help="output directory (default: %(default)s)")
     parser.add_argument("--no-frames", action="store_true", help="skip rendering frames and video")
@@ -166,7 +169,7 @@ def parse(scene: Scene, argv) -> tuple:
         for text in args.set:
             params.assign(text)
         direct = {"sph.formulation": args.formulation, "sph.kernel": args.kernel, "run.n": args.n,
-                  "run.t_end": args.t_end, "run.max_steps": args.max_steps,
+                  "run.t_end": args.t_end, "run.max_steps": args.max_steps, "run.max_wall_seconds": args.max_wall,
                   "run.precision": args.precision, "run.threads": args.threads,
                   "run.snapshot_dt": args.snapshot_dt}
         for key, value in direct.items():
@@ -209,6 +212,9 @@ def validate_common(scene: Scene, params: Parameters) -> None:
         raise ValueError(f"--t-end must be a finite number >= 0, got {t_end}")
     if params["run.max_steps"] < 0:
         raise ValueError(f"--max-steps must be >= 0, got {params['run.max_steps']}")
+    wall = params["run.max_wall_seconds"]
+    if not math.isfinite(wall) or wall < 0:
+        raise ValueError(f"--max-wall must be a finite number of seconds >= 0, got {wall}")
     if params["run.output_dt"] <= 0:
         raise ValueError(f"run.output_dt must be > 0, got {params['run.output_dt']}")
     snapshot_dt = params["run.snapshot_dt"]
@@ -281,6 +287,7 @@ class RunContext:
     time: float = 0.0
     extra: dict = field(default_factory=dict)
     stop: object = None  # tisph.run.StopSignals of the run (None: signals are not watched)
+    deadline: Optional[float] = None  # time.perf_counter() at which stepping stops (run.max_wall_seconds)
 
 
 class Progress:
@@ -392,7 +399,7 @@ def _advance(ctx: RunContext, run: Run, t_target: float, max_steps: int, progres
     reached, run.stalled, seconds = advance(
         run.sim, t_target, max_steps=max_steps, stop=ctx.stop, t_end=ctx.params["run.t_end"],
         max_projected_steps=ctx.params["run.max_projected_steps"], stalled=run.stalled,
-        on_step=lambda sim, dt: progress.update(sim.time, sim.stats.steps, dt))
+        on_step=lambda sim, dt: progress.update(sim.time, sim.stats.steps, dt), deadline=ctx.deadline)
     run.step_seconds += seconds
     return reached
 
@@ -583,7 +590,8 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise BadInput(f"cannot create output directory {str(out)!r}: {exc.strerror}") from None
-    ctx = RunContext(scene, params, out, runs, stop=stop)
+    ctx = RunContext(scene, params, out, runs, stop=stop,
+                     deadline=wall0 + params["run.max_wall_seconds"] if params["run.max_wall_seconds"] > 0 else None)
     # set-up before the first pass: initial state and engines (a new engine compiles during
     # the initial passes and first step, which the step time then includes)
     ctx.extra.setdefault("summary", {}).update(
@@ -642,7 +650,11 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
                     write_run_snapshot(ctx, run)
         if not reached:
             for run in runs:
-                run.status = f"stopped at max_steps = {max_steps} (t = {run.sim.time:.6g})"
+                if max_steps and run.sim.stats.steps >= max_steps:
+                    run.status = f"stopped at max_steps = {max_steps} (t = {run.sim.time:.6g})"
+                else:
+                    run.status = (f"stopped at the wall-clock limit run.max_wall_seconds = "
+                                  f"{params['run.max_wall_seconds']:g} (t = {run.sim.time:.6g})")
     except (InstabilityError, GridError) as exc:
         for run in runs:
             if run.status == "ok":

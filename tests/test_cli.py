@@ -148,3 +148,21 @@ def test_a_run_too_large_for_the_memory_is_refused_before_it_generates_anything(
     assert re.match(r"error: --n 20000: about [\d,]+ particles need about [\d.]+ GiB of memory, but .* is available$", err), err
     assert not out.exists()
     assert elapsed < 20.0  # sized from a probe, not generated (7e8 particles would take minutes)
+
+
+def test_a_wall_clock_limit_stops_the_run_at_a_step_boundary_with_a_final_snapshot(tmp_path):
+    from tisph.apps import kh
+
+    argv = ["--n", "48", "--t-end", "2", "--no-frames", "--quiet"]  # about 8 s of stepping on 2 cores
+    # the limit counts from the start of the run: compile the engine first, so steps fit in it
+    assert main(kh.SCENE, argv + ["--max-steps", "1", "--out", str(tmp_path / "warm")]) == 0
+    code = main(kh.SCENE, argv + ["--max-wall", "1", "--out", str(tmp_path)])
+    assert code == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"].startswith("stopped at the wall-clock limit run.max_wall_seconds = 1 (t = ")
+    assert 0.0 < summary["t_end"] < 2.0
+    snapshots = sorted((tmp_path / "snapshots").glob("snapshot_*.hdf5"))
+    assert snapshots, "no final snapshot"
+    from tisph import io
+
+    assert io.load(snapshots[-1]).state.time == summary["t_end"]

@@ -3,8 +3,9 @@
 What every driver of a :class:`tisph.simulation.Simulation` needs (the command line, the live
 window, the Python API): a schedule of stop times (outputs every ``output_dt``, periodic
 snapshots every ``snapshot_dt``) at which the step is capped so the run lands on them exactly,
-a stepping loop that stops there (or at a step limit) and refuses a time step collapsed too far
-to ever finish, and SIGINT / SIGTERM handling that ends a run at a step boundary.
+a stepping loop that stops there (or at a step limit, or a wall-clock limit) and refuses a time
+step collapsed too far to ever finish, and SIGINT / SIGTERM handling that ends a run at a step
+boundary.
 """
 from __future__ import annotations
 
@@ -112,9 +113,10 @@ class StopSignals:
 
 def advance(sim, t_target: float, *, max_steps: int = 0, stop: Optional[StopSignals] = None,
             t_end: Optional[float] = None, max_projected_steps: int = 0, stalled: int = 0,
-            on_step: Optional[Callable] = None) -> tuple:
+            on_step: Optional[Callable] = None, deadline: Optional[float] = None) -> tuple:
     """Step ``sim`` to ``t_target`` exactly (the last step shortened); returns (reached, stalled,
-    seconds stepping).  ``reached`` is False when ``max_steps`` (the run's total) stopped it first.
+    seconds stepping).  ``reached`` is False when ``max_steps`` (the run's total) or the wall-clock
+    ``deadline`` (a time.perf_counter() value) stopped it first, at a step boundary.
 
     A run whose time step has collapsed so far that reaching ``t_end`` would take more than
     ``max_projected_steps`` further steps, for 100 steps in a row, raises InstabilityError
@@ -130,6 +132,8 @@ def advance(sim, t_target: float, *, max_steps: int = 0, stop: Optional[StopSign
         if max_steps and sim.stats.steps >= max_steps:
             return False, stalled, seconds
         t0 = time.perf_counter()
+        if deadline is not None and t0 >= deadline:
+            return False, stalled, seconds
         dt_cfl = sim.timestep()
         if max_projected_steps and (t_end - sim.time) > max_projected_steps * dt_cfl:
             stalled += 1

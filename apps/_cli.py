@@ -177,6 +177,10 @@ def parse(scene: Scene, argv) -> tuple:
                 params.set(key, value)
         if args.no_frames:
             params.set("run.frames", False)
+        if args.video and not scene.has_frames:
+            raise ValueError(f"--video: the {scene.name} scene draws no frames (profile or plot only)")
+        if args.video and args.no_frames:
+            raise ValueError("--video and --no-frames exclude each other")
         if scene.apply_arguments:
             scene.apply_arguments(args, params)
         validate_common(scene, params)
@@ -291,23 +295,37 @@ class RunContext:
 
 
 class Progress:
-    """Progress lines (simulated time, step, dt, ETA) on stdout, at most one per interval."""
+    """Progress lines (simulated time, step, dt, ETA) on stdout, at most one per interval.
+
+    The ETA extrapolates the rate of simulated time per second measured from the end of the first
+    step on, so set-up and compilation (which fall before and inside the first step) do not
+    count; the line reports the last step's dt.
+    """
 
     def __init__(self, label: str, t_end: float, interval: float, quiet: bool):
         self.label, self.t_end, self.interval, self.quiet = label, t_end, interval, quiet
         self.start = time.perf_counter()
         self.last = -math.inf
+        self.first = None  # (wall time, t) at the end of the first step
+        self.last_dt = 0.0
 
     def update(self, t: float, step: int, dt: float, force: bool = False) -> None:
         now = time.perf_counter()
+        if dt > 0:
+            self.last_dt = dt
+        if self.first is None and step > 0:
+            self.first = (now, t)
         if self.quiet or (not force and now - self.last < self.interval):
             return
         self.last = now
         elapsed = now - self.start
-        frac = t / self.t_end if self.t_end > 0 else 1.0
-        eta = elapsed * (1 - frac) / frac if frac > 0 else math.inf
-        eta_text = f"{eta:6.1f} s" if math.isfinite(eta) else "   ?"
-        print(f"{self.label}: t = {t:.4f} / {self.t_end:g}  step {step:6d}  dt {dt:.3e}  "
+        eta = math.inf
+        if t >= self.t_end:
+            eta = 0.0
+        elif self.first is not None and t > self.first[1]:
+            eta = (now - self.first[0]) * (self.t_end - t) / (t - self.first[1])
+        eta_text = f"{eta:6.1f} s" if math.isfinite(eta) else "     ?"
+        print(f"{self.label}: t = {t:.4f} / {self.t_end:g}  step {step:6d}  dt {self.last_dt:.3e}  "
               f"ETA {eta_text}  ({elapsed:.1f} s)", flush=True)
 
 
@@ -702,7 +720,8 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
     if not args.quiet:
         for form, errs in errors.items():
             text = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in errs.items())
-            print(f"{scene.name} [{form}] errors: {text}")
+            print(f"{scene.name} [{form}] errors: {text}" if text else
+                  f"{scene.name} [{form}]: no error is defined at t = {ctx.runs[0].sim.time:.6g} (summary.json has the rest)")
         print(f"wall time {wall:.2f} s, status {summary['status']}, wrote {out}")
     if live is not None:
         live.close(hold=getattr(args, "hold", False) and code == 0 and summary["status"] != STOPPED_BY_USER)

@@ -322,7 +322,7 @@ def _main(argv) -> int:
         encode_mp4(frames, video, fps=fps or run_fps)
     if not args.quiet:
         lo, hi = settings["limits"]
-        print(f"rendered {len(frames)} frames of {settings['field']} ({lo:.4g} .. {hi:.4g}) to {out / 'frames'}"
+        print(f"rendered {len(frames)} frame{'' if len(frames) == 1 else 's'} of {settings['field']} ({lo:.4g} .. {hi:.4g}) to {out / 'frames'}"
               + (f", video {video}" if video else "") + f" in {time.perf_counter() - wall0:.2f} s")
     return 0
 

@@ -39,6 +39,8 @@ def test_sod_run_writes_summary_config_and_profile(tmp_path, capsys):
 
 
 BAD_INPUTS = [
+    (["--video", "sod.mp4"], "--video: the sod scene draws no frames"),
+    (["--max-wall", "-1"], "--max-wall must be a finite number of seconds >= 0, got -1.0"),
     (["--formulation", "sph2"], "unknown formulation 'sph2'"),
     (["--formulation", "energy-gradh"], "formulation 'energy-gradh' is now called 'energy'"),
     (["--formulation", "energy", "--set", "sph.h_continuous=true"],
@@ -166,3 +168,18 @@ def test_a_wall_clock_limit_stops_the_run_at_a_step_boundary_with_a_final_snapsh
     from tisph import io
 
     assert io.load(snapshots[-1]).state.time == summary["t_end"]
+
+
+def test_progress_eta_leaves_out_the_first_step_and_reports_the_last_dt(monkeypatch, capsys):
+    from tisph.apps import _cli
+
+    clock = iter([0.0, 10.0, 11.0, 12.0])  # start; step 1 ends after 10 s of compilation
+    monkeypatch.setattr(_cli.time, "perf_counter", lambda: next(clock))
+    progress = _cli.Progress("kh", 1.0, 0.0, quiet=False)
+    progress.update(0.01, 1, 0.01)
+    progress.update(0.51, 51, 0.01)  # 0.5 time units per second since step 1
+    progress.update(1.0, 100, 0.0, force=True)
+    first, middle, last = capsys.readouterr().out.splitlines()
+    assert "ETA      ?" in first
+    assert "ETA    1.0 s" in middle  # 0.49 left at 0.5 per second (the whole run's rate: 10.6 s)
+    assert "dt 1.000e-02  ETA    0.0 s" in last

@@ -2,7 +2,7 @@
 
     python -m tisph.apps.<scene> [--formulation F] [--kernel K] [--n N] [--t-end T]
         [--max-steps K] [--max-wall S] [--out DIR] [--no-frames] [--video PATH] [--set key=value ...]
-        [--snapshot-dt DT] [--restart SNAPSHOT] [--dry-run]
+        [--snapshot-dt DT] [--restart SNAPSHOT] [--config FILE] [--dry-run]
 
 Bad input gives a one-line error naming the bad value and exit status 2, before anything is
 written, and so does a run too large for the available memory (sized before it is generated,
@@ -31,7 +31,7 @@ import numpy as np
 from tisph import __version__
 from tisph.formulations import FORMULATIONS
 from tisph.kernels import KERNEL_NAMES
-from tisph.params import Parameters, to_toml
+from tisph.params import Parameters
 
 from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput  # noqa: F401 (re-exported)
 
@@ -105,7 +105,7 @@ class Scene:
         merged = dict(SPH_DEFAULTS)
         merged.update(RUN_DEFAULTS)
         merged.update(self.defaults)
-        return Parameters(merged)
+        return Parameters(merged, sources={key: "scene" for key in self.defaults})
 
 
 class _Parser(argparse.ArgumentParser):
@@ -142,6 +142,8 @@ def build_parser(scene: Scene) -> argparse.ArgumentParser:
                              f"{params['run.snapshot_dt']:g} = only the final snapshot)")
     parser.add_argument("--restart", metavar="SNAPSHOT",
                         help="continue the run stored in SNAPSHOT, with its parameters unless overridden here")
+    parser.add_argument("--config", metavar="FILE",
+                        help="take the parameters of a config.toml a run wrote (--set and the options above apply on top)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override any parameter listed below (repeatable)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -166,17 +168,20 @@ def parse(scene: Scene, argv) -> tuple:
     try:
         if args.restart:
             args.restart_snapshot = load_restart(scene, params, args.restart)
+        if args.config:
+            params.read_toml(args.config)
         for text in args.set:
             params.assign(text)
-        direct = {"sph.formulation": args.formulation, "sph.kernel": args.kernel, "run.n": args.n,
-                  "run.t_end": args.t_end, "run.max_steps": args.max_steps, "run.max_wall_seconds": args.max_wall,
-                  "run.precision": args.precision, "run.threads": args.threads,
-                  "run.snapshot_dt": args.snapshot_dt}
-        for key, value in direct.items():
+        direct = {"sph.formulation": ("--formulation", args.formulation), "sph.kernel": ("--kernel", args.kernel),
+                  "run.n": ("--n", args.n), "run.t_end": ("--t-end", args.t_end),
+                  "run.max_steps": ("--max-steps", args.max_steps), "run.max_wall_seconds": ("--max-wall", args.max_wall),
+                  "run.precision": ("--precision", args.precision), "run.threads": ("--threads", args.threads),
+                  "run.snapshot_dt": ("--snapshot-dt", args.snapshot_dt)}
+        for key, (option, value) in direct.items():
             if value is not None:
-                params.set(key, value)
+                params.set(key, value, source=option)
         if args.no_frames:
-            params.set("run.frames", False)
+            params.set("run.frames", False, source="--no-frames")
         if args.video and not scene.has_frames:
             raise ValueError(f"--video: the {scene.name} scene draws no frames (profile or plot only)")
         if args.video and args.no_frames:
@@ -485,15 +490,15 @@ def load_restart(scene: Scene, params: Parameters, path: str):
     for key, value in snapshot.parameters.items():
         dotted = key.replace(":", ".", 1)
         if dotted in params:
-            params.set(dotted, value)
-    params.set("run.compare", False)  # a snapshot holds one formulation's run
+            params.set(dotted, value, source=f"snapshot {path}")
+    params.set("run.compare", False, source=f"snapshot {path}")  # a snapshot holds one formulation's run
     if str(snapshot.code.get("Code Version", "")).startswith("0.1."):
         # tisph 0.1 called the seed's equations "energy" and the pressure-energy scheme "energy-gradh"
         from tisph.formulations import LEGACY_NAMES
 
         for record in (runner, snapshot.restart["config"]):
             record["formulation"] = LEGACY_NAMES.get(record["formulation"], record["formulation"])
-    params.set("sph.formulation", runner["formulation"])
+    params.set("sph.formulation", runner["formulation"], source=f"snapshot {path}")
     return snapshot
 
 
@@ -625,7 +630,7 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
         else:
             ctx.frames = FrameSequence(out / "frames")
         ctx.video = Path(args.video) if args.video else out / f"{scene.name}.mp4"
-    atomic_write_text(out / "config.toml", to_toml(params))
+    atomic_write_text(out / "config.toml", params.to_toml())
     log_label = f"{scene.name} [{','.join(formulations)}]"
     progress = Progress(log_label, params["run.t_end"], params["run.progress_seconds"], args.quiet)
     t_end = params["run.t_end"]

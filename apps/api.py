@@ -51,14 +51,14 @@ class SceneRun:
         params = self.scene.parameters()
         snapshot = _cli.load_restart(self.scene, params, str(restart)) if restart is not None else None
         for key, value in (set or {}).items():
-            params.set(key, value)
+            params.set(key, value, source="script")
         for key, value in (("run.n", n), ("sph.formulation", formulation), ("sph.kernel", kernel),
                            ("run.t_end", t_end)):
             if value is not None:
-                params.set(key, value)
-        params.set("run.compare", bool(compare))
-        params.set("run.precision", precision)
-        params.set("run.frames", False)
+                params.set(key, value, source="script")
+        params.set("run.compare", bool(compare), source="script")
+        params.set("run.precision", precision, source="script")
+        params.set("run.frames", False, source="script")
         _cli.validate_common(self.scene, params)
         if self.scene.validate:
             self.scene.validate(params)

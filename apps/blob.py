@@ -449,11 +449,9 @@ def candidate_ratios(params, steps: int = 1) -> dict:
 
 # -- command line ------------------------------------------------------------------------------
 
-def _given(args, key: str, flag: str) -> bool:
-    """Whether the command line set ``key`` (through its option ``flag`` or --set)."""
-    if getattr(args, flag, None) is not None:
-        return True
-    return any(text.split("=", 1)[0].strip() == key for text in args.set)
+def _given(params, key: str) -> bool:
+    """Whether the user set ``key`` (an option, --set or a config file), not a default."""
+    return params.source(key) not in ("default", "scene")
 
 
 def add_arguments(parser) -> None:
@@ -465,28 +463,28 @@ def add_arguments(parser) -> None:
 
 def apply_arguments(args, params) -> None:
     if args.compare:
-        params.set("run.compare", True)
+        params.set("run.compare", True, source="--compare")
     if args.candidates:
-        params.set("blob.candidates", True)
+        params.set("blob.candidates", True, source="--candidates")
     if params["blob.dim"] not in (2, 3):
         raise ValueError(f"blob.dim must be 2 or 3, got {params['blob.dim']}")
     if getattr(args, "restart_snapshot", None) is not None:
         return  # the snapshot's parameters already hold the run's times and resolution
-    if not _given(args, "run.n", "n"):
-        params.set("run.n", DEFAULT_N[params["blob.dim"]])
-    if not _given(args, "run.resolution", "resolution"):
-        params.set("run.resolution", DEFAULT_RESOLUTION[params["blob.dim"]])
-    if not _given(args, "sph.cell_fraction", "cell_fraction"):
-        params.set("sph.cell_fraction", DEFAULT_CELL_FRACTION[params["blob.dim"]])
+    if not _given(params, "run.n"):
+        params.set("run.n", DEFAULT_N[params["blob.dim"]], source="scene")
+    if not _given(params, "run.resolution"):
+        params.set("run.resolution", DEFAULT_RESOLUTION[params["blob.dim"]], source="scene")
+    if not _given(params, "sph.cell_fraction"):
+        params.set("sph.cell_fraction", DEFAULT_CELL_FRACTION[params["blob.dim"]], source="scene")
     for key in ("blob.t_end_tau", "blob.output_dt_tau"):
         if not params[key] > 0:
             raise ValueError(f"{key} must be > 0, got {params[key]}")
     setup(params)  # geometry errors as one-line messages
     tau = setup(params)["tau_KH"]
-    if not _given(args, "run.t_end", "t_end"):
-        params.set("run.t_end", params["blob.t_end_tau"] * tau)
-    if not _given(args, "run.output_dt", "output_dt"):
-        params.set("run.output_dt", params["blob.output_dt_tau"] * tau)
+    if not _given(params, "run.t_end"):
+        params.set("run.t_end", params["blob.t_end_tau"] * tau, source="scene")
+    if not _given(params, "run.output_dt"):
+        params.set("run.output_dt", params["blob.output_dt_tau"] * tau, source="scene")
 
 
 def validate(params) -> None:

@@ -64,7 +64,7 @@ def finish(ctx):
 
 def validate(params):
     if params["contact.constant_h"]:
-        params.set("sph.fixed_h", True)
+        params.set("sph.fixed_h", True, source="contact.constant_h")
     if not params["contact.h_factor"] > 0:
         raise ValueError(f"contact.h_factor must be > 0, got {params['contact.h_factor']}")
     if not params["contact.density_ratio"] > 0:

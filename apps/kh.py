@@ -288,11 +288,11 @@ def add_arguments(parser) -> None:
 
 def apply_arguments(args, params) -> None:
     if args.compare:
-        params.set("run.compare", True)
+        params.set("run.compare", True, source="--compare")
     if args.reference:
-        params.set("kh.reference", args.reference)
+        params.set("kh.reference", args.reference, source="--reference")
     if args.field:
-        params.set("kh.field", args.field)
+        params.set("kh.field", args.field, source="--field")
 
 
 def validate(params) -> None:

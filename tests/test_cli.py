@@ -183,3 +183,42 @@ def test_progress_eta_leaves_out_the_first_step_and_reports_the_last_dt(monkeypa
     assert "ETA      ?" in first
     assert "ETA    1.0 s" in middle  # 0.49 left at 0.5 per second (the whole run's rate: 10.6 s)
     assert "dt 1.000e-02  ETA    0.0 s" in last
+
+
+def test_a_run_repeats_from_its_own_config_file_bit_for_bit_and_the_file_says_where_values_came_from(tmp_path):
+    from tisph.apps import blob
+
+    first, second = tmp_path / "first", tmp_path / "second"
+    argv = ["--n", "12", "--set", "sph.eta=1.3", "--set", "blob.t_end_tau=0.2", "--no-frames", "--quiet"]
+    assert main(blob.SCENE, argv + ["--out", str(first)]) == 0
+    config = first / "config.toml"
+    with open(config, "rb") as fh:
+        tables = tomllib.load(fh)
+    sources = tables["sources"]
+    assert sources["sph.eta"] == "--set" and sources["run.n"] == "--n" and sources["run.frames"] == "--no-frames"
+    assert sources["sph.kernel"] == "scene" and sources["sph.h_max_iter"] == "default"
+    assert sources["run.t_end"] == "scene"  # blob derives it from blob.t_end_tau
+    assert tables["sph"]["eta"] == 1.3 and tables["run"]["n"] == 12
+    assert main(blob.SCENE, ["--config", str(config), "--quiet", "--out", str(second)]) == 0
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (first, second))
+    assert a["errors"] == b["errors"] and a["steps"] == b["steps"] and a["t_end"] == b["t_end"]
+    with open(second / "config.toml", "rb") as fh:
+        again = tomllib.load(fh)
+    assert {k: v for k, v in again.items() if k != "sources"} == {k: v for k, v in tables.items() if k != "sources"}
+    assert again["sources"]["sph.eta"] == f"config {config}"
+
+
+@pytest.mark.parametrize("text, message", [
+    (None, "cannot read config file"),
+    ("[sph\n", "is not valid TOML"),
+    ("[sph]\nnope = 1\n", "unknown parameter 'sph.nope'"),
+    ('[sph]\neta = "big"\n', "invalid value for sph.eta"),
+])
+def test_a_bad_config_file_is_a_one_line_error(text, message, tmp_path, capsys):
+    path = tmp_path / "config.toml"
+    if text is not None:
+        path.write_text(text)
+    code, _, stderr = run_main(sod, ["--config", str(path), "--out", str(tmp_path / "never")], capsys)
+    assert code == EXIT_BAD_INPUT
+    assert len(stderr.strip().splitlines()) == 1 and message in stderr
+    assert not (tmp_path / "never").exists()

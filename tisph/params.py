@@ -37,9 +37,11 @@ def parse_value(key: str, text: str, default: Any) -> Any:
 class Parameters(Mapping):
     """An immutable-by-convention mapping "section.key" -> value, created from scene defaults."""
 
-    def __init__(self, defaults: Mapping[str, Any]):
+    def __init__(self, defaults: Mapping[str, Any], sources: Mapping[str, str] = None):
         self._defaults = dict(defaults)
         self._values = dict(defaults)
+        self._sources = {key: "default" for key in self._values}
+        self._sources.update(sources or {})
 
     def __getitem__(self, key):
         return self._values[key]
@@ -50,8 +52,9 @@ class Parameters(Mapping):
     def __len__(self):
         return len(self._values)
 
-    def set(self, key: str, value: Any) -> None:
-        """Override one parameter with an already typed value (or a string to parse)."""
+    def set(self, key: str, value: Any, source: str = "set") -> None:
+        """Override one parameter with an already typed value (or a string to parse); ``source``
+        says where the value came from ("--set", "config FILE", "snapshot FILE", ...)."""
         if key not in self._defaults:
             raise ValueError(f"unknown parameter {key!r} (see --help for the list)")
         default = self._defaults[key]
@@ -62,13 +65,50 @@ class Parameters(Mapping):
         elif type(value) is not type(default):
             raise ValueError(f"invalid value for {key}: {value!r} (expected {type(default).__name__})")
         self._values[key] = value
+        self._sources[key] = source
+
+    def source(self, key: str) -> str:
+        """Where the value of ``key`` came from: "default", "scene", or what :meth:`set` was told."""
+        return self._sources[key]
+
+    def read_toml(self, path) -> None:
+        """Take every value of a config file written by a run (``config.toml``; its [sources]
+        table, which records provenance, is skipped).  ValueError names an unreadable file or key."""
+        import tomllib
+
+        try:
+            with open(path, "rb") as fh:
+                tables = tomllib.load(fh)
+        except OSError as exc:
+            raise ValueError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+        for section, table in tables.items():
+            if section == "sources":
+                continue
+            if not isinstance(table, dict):
+                raise ValueError(f"config file {str(path)!r}: {section!r} is not a [section] table")
+            for name, value in table.items():
+                self.set(f"{section}.{name}", value, source=f"config {path}")
+
+    def to_toml(self) -> str:
+        """Every value as TOML tables, one per section, and a [sources] table saying where each
+        came from (written with tomli-w; :meth:`read_toml` reads it back)."""
+        import tomli_w
+
+        tables: dict = {}
+        for key in sorted(self._values):
+            section, _, name = key.partition(".")
+            tables.setdefault(section, {})[name] = self._values[key]
+        tables["sources"] = {key: self._sources[key] for key in sorted(self._values)}
+        return tomli_w.dumps(tables)
 
     def assign(self, text: str) -> None:
         """Apply one ``key=value`` override."""
         if "=" not in text:
             raise ValueError(f"--set expects key=value, got {text!r}")
         key, value = text.split("=", 1)
-        self.set(key.strip(), value.strip())
+        self.set(key.strip(), value.strip(), source="--set")
 
     def section(self, name: str) -> dict:
         prefix = name + "."
@@ -80,33 +120,3 @@ class Parameters(Mapping):
     def flat_colon(self) -> dict:
         """As "Section:key" -> value, the form SWIFT snapshots store parameters in."""
         return {k.replace(".", ":", 1): v for k, v in self._values.items()}
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    text = str(value).replace("\\", "\\\\").replace('"', '\\"')
-    return f'"{text}"'
-
-
-def to_toml(values: Mapping[str, Any]) -> str:
-    """Render "section.key" -> value as TOML tables, one per section (sorted)."""
-    sections: dict = {}
-    for key, value in values.items():
-        section, _, name = key.partition(".")
-        sections.setdefault(section, {})[name] = value
-    lines = []
-    for section in sorted(sections):
-        lines.append(f"[{section}]")
-        for name in sorted(sections[section]):
-            lines.append(f"{name} = {_toml_value(sections[section][name])}")
-        lines.append("")
-    return "\n".join(lines)

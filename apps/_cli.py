@@ -31,49 +31,51 @@ import numpy as np
 from tisph import __version__
 from tisph.formulations import FORMULATIONS
 from tisph.kernels import KERNEL_NAMES
-from tisph.params import Parameters
+from tisph.params import Param, Parameters, plain
 
 from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput  # noqa: F401 (re-exported)
 
-SPH_DEFAULTS = {
-    "sph.formulation": "energy",
-    "sph.kernel": "cubic",
-    "sph.eta": 1.2,
-    "sph.cfl": 0.3,
-    "sph.acc_cfl": 0.3,
-    "sph.alpha": 1.0,
-    "sph.beta": 3.0,
-    "sph.balsara": False,
-    "sph.h_tol": 1e-3,
-    "sph.h_max_iter": 30,
-    "sph.h_iterate_all": False,
-    "sph.fixed_h": False,
-    "sph.guard": True,
-    "sph.cell_fraction": 1.0,
-    "sph.conductivity": 0.0,
-    "sph.alpha_switch": False,
-    "sph.alpha_min": 0.1,
-    "sph.alpha_decay": 0.1,
-    "sph.h_continuous": False,
-    "sph.h_from": "formulation",
+SPH_PARAMETERS = {
+    "sph.formulation": Param("energy", "SPH formulation: " + ", ".join(FORMULATIONS) + " (docs/energy-form.md)"),
+    "sph.kernel": Param("cubic", "smoothing kernel: " + ", ".join(KERNEL_NAMES)),
+    "sph.eta": Param(1.2, "support radius H = 2 eta V^(1/d), V the particle volume (neighbours ~ (2 eta)^d)"),
+    "sph.cfl": Param(0.3, "Courant factor of dt = cfl h / v_sig, in (0, 1]"),
+    "sph.acc_cfl": Param(0.3, "acceleration factor of dt = acc_cfl sqrt(h / |a|), > 0"),
+    "sph.alpha": Param(1.0, "artificial viscosity alpha (Monaghan 1997), the ceiling with the switch; >= 0"),
+    "sph.beta": Param(3.0, "signal-velocity beta of the viscosity and the time step, >= 0"),
+    "sph.balsara": Param(False, "Balsara (1995) shear switch on the viscosity (2D and 3D)"),
+    "sph.h_tol": Param(1e-3, "smoothing-length iteration tolerance max |H_new / H - 1|, > 0"),
+    "sph.h_max_iter": Param(30, "density passes per step before the h iteration counts as unconverged"),
+    "sph.h_iterate_all": Param(False, "every h pass sums all particles, not only those whose H moved"),
+    "sph.fixed_h": Param(False, "keep every support radius at its initial value"),
+    "sph.guard": Param(True, "energy guards: a half kick lowers u by at most 1/sqrt(2), u above a floor"),
+    "sph.cell_fraction": Param(1.0, "neighbour-grid cell width over the median support radius, > 0"),
+    "sph.conductivity": Param(0.0, "Price (2008) artificial conductivity alpha_u; 0 = off"),
+    "sph.alpha_switch": Param(False, "Morris & Monaghan (1997) per-particle alpha_i in [alpha_min, alpha]"),
+    "sph.alpha_min": Param(0.1, "floor of the switch's alpha_i, in [0, alpha]"),
+    "sph.alpha_decay": Param(0.1, "the switch's decay: alpha_i relaxes over h / (alpha_decay c), > 0"),
+    "sph.h_continuous": Param(False, "symmetrised formulations: H_i >= H_j - r_ij for every neighbour"),
+    "sph.h_from": Param("formulation", "symmetrised formulations: H from the formulation's volume or the "
+                                       "number density (formulation, number)"),
 }
 
-RUN_DEFAULTS = {
-    "run.n": 100,
-    "run.t_end": 1.0,
-    "run.max_steps": 0,
-    "run.max_wall_seconds": 0.0,
-    "run.output_dt": 0.1,
-    "run.frames": True,
-    "run.fps": 24,
-    "run.resolution": 512,
-    "run.precision": "f64",
-    "run.threads": 0,
-    "run.compare": False,
-    "run.progress_seconds": 2.0,
-    "run.max_projected_steps": 20_000_000,
-    "run.snapshots": True,
-    "run.snapshot_dt": 0.0,
+RUN_PARAMETERS = {
+    "run.n": Param(100, "resolution: particles per unit length (--n)"),
+    "run.t_end": Param(1.0, "end time (--t-end)"),
+    "run.max_steps": Param(0, "stop after this many steps; 0 = no limit (--max-steps)"),
+    "run.max_wall_seconds": Param(0.0, "stop this many seconds after the start; 0 = no limit (--max-wall)"),
+    "run.output_dt": Param(0.1, "interval of outputs: diagnostics and frames"),
+    "run.frames": Param(True, "draw frames, video and plots (--no-frames: false)"),
+    "run.fps": Param(24, "frames per second of the video"),
+    "run.resolution": Param(512, "frame width in pixels, >= 16"),
+    "run.precision": Param("f64", "floating-point precision: f64 or f32 (--precision)"),
+    "run.threads": Param(0, "CPU threads; 0 = all (--threads)"),
+    "run.compare": Param(False, "run standard and energy SPH side by side (--compare)"),
+    "run.progress_seconds": Param(2.0, "seconds between progress lines"),
+    "run.max_projected_steps": Param(20_000_000, "stop as unstable when the time step would need more "
+                                                 "steps than this to finish"),
+    "run.snapshots": Param(True, "write restart snapshots (the final one at least)"),
+    "run.snapshot_dt": Param(0.0, "interval of periodic snapshots; 0 = only the final one (--snapshot-dt)"),
 }
 
 
@@ -102,9 +104,11 @@ class Scene:
     gamma_key: str = ""
 
     def parameters(self) -> Parameters:
-        merged = dict(SPH_DEFAULTS)
-        merged.update(RUN_DEFAULTS)
-        merged.update(self.defaults)
+        merged = dict(SPH_PARAMETERS)
+        merged.update(RUN_PARAMETERS)
+        for key, value in self.defaults.items():
+            # a scene's own key comes as a Param; a plain value overrides a common key's default
+            merged[key] = value if isinstance(value, Param) or key not in merged else Param(value, merged[key].help)
         return Parameters(merged, sources={key: "scene" for key in self.defaults})
 
 
@@ -117,7 +121,8 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser(scene: Scene) -> argparse.ArgumentParser:
     params = scene.parameters()
-    listing = "\n".join(f"  {k} = {v!r}" for k, v in params.items())
+    listing = "\n".join(f"  {k} = {plain(v)}" + (f"\n      {params.describe(k)}" if params.describe(k) else "")
+                        for k, v in params.items())
     parser = _Parser(
         prog=f"python -m tisph.apps.{scene.name}", description=scene.description,
         formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -72,6 +72,8 @@ from tisph.analysis.cloud import CloudFractionTracker, cloud_fraction
 from tisph.ics.blob import LATTICES, PHASE_CLOUD, PHASE_WIND, blob_initial_state, blob_parameters
 from tisph.state import ParticleState, support_radius
 
+from tisph.params import Param
+
 from ._cli import Scene, main
 
 log = logging.getLogger(__name__)
@@ -525,13 +527,13 @@ SCENE = Scene(
     defaults={
         "run.n": DEFAULT_N[2], **_default_times(), "run.fps": 20,
         "sph.kernel": "wendland_c4", "sph.eta": 1.74, "sph.alpha": 1.0, "sph.balsara": True,
-        "blob.dim": 2, "blob.chi": 10.0, "blob.mach": 2.7, "blob.radius": 0.1, "blob.gamma": 5.0 / 3.0,
-        "blob.rho_wind": 1.0, "blob.pressure": 1.0, "blob.length": 16.0, "blob.width": 8.0,
-        "blob.upstream": 4.0, "blob.lattice": "cubic", "blob.separation": 0.5,
-        "blob.t_end_tau": 4.0, "blob.output_dt_tau": 0.05,
-        "blob.rho_threshold": 0.64, "blob.temperature_threshold": 0.9, "blob.report_times": "1,2,3",
-        "blob.vmin": 0.5, "blob.vmax": 30.0, "blob.column_vmin": 0.3, "blob.column_vmax": 6.0,
-        "blob.cmap": "magma", "blob.colourbar": True, "blob.projection": True, "blob.candidates": False,
+        "blob.dim": Param(2, 'dimension: 2 or 3'), "blob.chi": Param(10.0, 'cloud over wind density (and wind over cloud temperature)'), "blob.mach": Param(2.7, 'Mach number of the wind (wind sound speed)'), "blob.radius": Param(0.1, 'cloud radius R'), "blob.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'),
+        "blob.rho_wind": Param(1.0, 'wind density'), "blob.pressure": Param(1.0, 'the uniform pressure'), "blob.length": Param(16.0, 'tunnel length along the wind, in R'), "blob.width": Param(8.0, 'tunnel width across the wind, in R'),
+        "blob.upstream": Param(4.0, "distance of the cloud centre from the tunnel's upstream end, in R"), "blob.lattice": Param("cubic", 'particle lattice of wind and cloud'), "blob.separation": Param(0.5, 'wind particles closer than this many wind spacings to a cloud particle are removed'),
+        "blob.t_end_tau": Param(4.0, 'end time in units of tau_KH (sets run.t_end unless given)'), "blob.output_dt_tau": Param(0.05, 'output interval in units of tau_KH (sets run.output_dt unless given)'),
+        "blob.rho_threshold": Param(0.64, 'cloud cut: rho above this times the cloud density'), "blob.temperature_threshold": Param(0.9, 'cloud cut: T below this times the wind temperature'), "blob.report_times": Param("1,2,3", 't / tau_KH at which the surviving fraction is reported, comma-separated'),
+        "blob.vmin": Param(0.5, 'lower colour limit of the log-density frames, in wind densities'), "blob.vmax": Param(30.0, 'upper colour limit of the log-density frames'), "blob.column_vmin": Param(0.3, '3D: lower colour limit of the column-density frames'), "blob.column_vmax": Param(6.0, '3D: upper colour limit of the column-density frames'),
+        "blob.cmap": Param("magma", 'colour map of the frames'), "blob.colourbar": Param(True, 'draw a colour bar beside the frames'), "blob.projection": Param(True, '3D: draw column-density frames beside the slices'), "blob.candidates": Param(False, 'measure candidate pairs per interacting pair into summary.json (--candidates)'),
     },
     build=build, evaluate=evaluate, validate=validate, on_output=on_output, finish=finish,
     has_frames=True, add_arguments=add_arguments, apply_arguments=apply_arguments,

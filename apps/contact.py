@@ -16,6 +16,8 @@ import numpy as np
 
 from tisph.ics.tube import INTERFACE, two_state_tube
 
+from tisph.params import Param
+
 from ._cli import Scene, main
 from ._tube import particle_fields, write_profile_plot
 
@@ -79,8 +81,8 @@ SCENE = Scene(
     dim=lambda params: 1,
     defaults={
         "run.n": 400, "run.t_end": 1.0, "run.output_dt": 1.0,
-        "contact.gamma": 5.0 / 3.0, "contact.density_ratio": 4.0, "contact.pressure": 1.0,
-        "contact.constant_h": False, "contact.h_factor": 1.0,
+        "contact.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'), "contact.density_ratio": Param(4.0, 'density of the dense side over the light side'), "contact.pressure": Param(1.0, 'the uniform pressure of both sides'),
+        "contact.constant_h": Param(False, "one H for every particle, held fixed (the seed's constant-h experiment)"), "contact.h_factor": Param(1.0, "with constant_h: H = the light side's support radius times this, > 0"),
     },
     build=build, evaluate=evaluate, validate=validate, finish=finish, gamma_key="contact.gamma",
 )

@@ -55,6 +55,8 @@ from tisph.analysis.kh_amplitude import (
 )
 from tisph.ics.kh import LATTICES, VARIANTS, kh_initial_state
 
+from tisph.params import Param
+
 from ._cli import Scene, main
 
 log = logging.getLogger(__name__)
@@ -328,11 +330,11 @@ SCENE = Scene(
         "run.n": 64, "run.t_end": 2.0, "run.output_dt": 0.025, "run.fps": 20,
         "sph.kernel": "wendland_c4", "sph.eta": 2.0, "sph.alpha": 0.8, "sph.balsara": True,
         "sph.alpha_switch": True, "sph.alpha_min": 0.1,
-        "kh.variant": "mcnally", "kh.lattice": "hexagonal", "kh.gamma": 5.0 / 3.0,
-        "kh.pressure": 2.5, "kh.rho1": 1.0, "kh.rho2": 2.0, "kh.v1": 0.5, "kh.v2": -0.5,
-        "kh.smoothing": 0.025, "kh.amplitude": 0.01, "kh.sharp_seed_width": 0.05,
-        "kh.field": "density", "kh.vmin": 0.0, "kh.vmax": 0.0, "kh.cmap": "viridis",
-        "kh.colourbar": True, "kh.reference": "", "kh.reference_times": "1.0,1.5,2.0",
+        "kh.variant": Param("mcnally", 'initial layers: mcnally (smoothed, McNally et al. 2012) or sharp (step interfaces)'), "kh.lattice": Param("hexagonal", 'particle lattice: hexagonal or square'), "kh.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'),
+        "kh.pressure": Param(2.5, 'the uniform pressure'), "kh.rho1": Param(1.0, 'density of the outer layers'), "kh.rho2": Param(2.0, 'density of the middle layer'), "kh.v1": Param(0.5, 'x velocity of the outer layers'), "kh.v2": Param(-0.5, 'x velocity of the middle layer'),
+        "kh.smoothing": Param(0.025, 'width L of the smoothed interfaces (mcnally)'), "kh.amplitude": Param(0.01, 'amplitude of the seed vy = amplitude sin(4 pi x)'), "kh.sharp_seed_width": Param(0.05, 'sharp: width of the band around each interface where the seed acts'),
+        "kh.field": Param("density", 'field of the frames: density, pressure, u, |v|, vx, vy'), "kh.vmin": Param(0.0, 'lower colour limit of the frames (vmin = vmax = 0: from the initial state)'), "kh.vmax": Param(0.0, 'upper colour limit of the frames'), "kh.cmap": Param("viridis", 'colour map of the frames'),
+        "kh.colourbar": Param(True, 'draw a colour bar beside the frames'), "kh.reference": Param("", 'CSV of a reference M(t) to compare with (also --reference FILE)'), "kh.reference_times": Param("1.0,1.5,2.0", 'times at which M is compared with the reference, comma-separated'),
     },
     build=build, evaluate=evaluate, validate=validate, on_output=on_output, finish=finish,
     has_frames=True, add_arguments=add_arguments, apply_arguments=apply_arguments,

@@ -14,6 +14,8 @@ import numpy as np
 from tisph.analysis.riemann import RiemannState, exact_profile
 from tisph.ics.tube import INTERFACE, two_state_tube
 
+from tisph.params import Param
+
 from ._cli import Scene, main
 from ._tube import particle_fields, write_profile_plot
 
@@ -81,8 +83,8 @@ SCENE = Scene(
     dim=lambda params: 1,
     defaults={
         "run.n": 400, "run.t_end": 0.2, "run.output_dt": 0.2,
-        "sod.gamma": 1.4, "sod.rho_left": 1.0, "sod.p_left": 1.0, "sod.v_left": 0.0,
-        "sod.rho_right": 0.125, "sod.p_right": 0.1, "sod.v_right": 0.0,
+        "sod.gamma": Param(1.4, 'adiabatic index gamma, > 1'), "sod.rho_left": Param(1.0, 'density of the left state, x in [0, 1)'), "sod.p_left": Param(1.0, 'pressure of the left state'), "sod.v_left": Param(0.0, 'velocity of the left state'),
+        "sod.rho_right": Param(0.125, 'density of the right state, x in [1, 2)'), "sod.p_right": Param(0.1, 'pressure of the right state'), "sod.v_right": Param(0.0, 'velocity of the right state'),
     },
     build=build, evaluate=evaluate, validate=validate, finish=finish, gamma_key="sod.gamma",
 )

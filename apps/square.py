@@ -20,6 +20,8 @@ import sys
 
 from tisph.ics.square import square_error, square_initial_state
 
+from tisph.params import Param
+
 from ._cli import Scene, main
 
 
@@ -103,8 +105,8 @@ SCENE = Scene(
     dim=lambda params: 2,
     defaults={
         "run.n": 64, "run.t_end": 2.0, "run.output_dt": 0.5, "sph.balsara": True,
-        "square.gamma": 5.0 / 3.0, "square.density_ratio": 4.0, "square.pressure": 2.5,
-        "square.vx": 0.0, "square.vy": 0.0,
+        "square.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'), "square.density_ratio": Param(4.0, 'density of the square over the surrounding gas'), "square.pressure": Param(2.5, 'the uniform pressure'),
+        "square.vx": Param(0.0, 'x velocity of the whole box (a moving square tests Galilean invariance)'), "square.vy": Param(0.0, 'y velocity of the whole box'),
     },
     build=build, evaluate=evaluate, validate=validate, finish=finish, gamma_key="square.gamma",
 )

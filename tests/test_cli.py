@@ -99,8 +99,18 @@ def test_help_lists_every_option_and_parameter_with_defaults(capsys):
     text = capsys.readouterr().out
     for flag in ("--formulation", "--n", "--t-end", "--max-steps", "--out", "--no-frames", "--video", "--set"):
         assert flag in text
-    assert "contact.density_ratio = 4.0" in text
-    assert "sph.eta = 1.2" in text
+    assert "contact.density_ratio = 4.0\n      density of the dense side over the light side" in text
+    assert "sph.eta = 1.2\n      support radius H = 2 eta" in text
+    assert "sph.formulation = energy\n" in text  # plain values, not Python reprs
+
+
+@pytest.mark.parametrize("scene_name", ["sod", "contact", "square", "kh", "blob"])
+def test_every_parameter_of_every_scene_has_a_meaning(scene_name):
+    import importlib
+
+    params = importlib.import_module(f"tisph.apps.{scene_name}").SCENE.parameters()
+    missing = [key for key in params if not params.describe(key)]
+    assert missing == []
 
 
 @pytest.mark.parametrize("scene_name, n", [("sod", 32), ("contact", 16), ("square", 8), ("kh", 8), ("blob", 10)])

@@ -7,6 +7,7 @@ raises ValueError naming the key and the value.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 
@@ -34,10 +35,31 @@ def parse_value(key: str, text: str, default: Any) -> Any:
     return text
 
 
+@dataclass(frozen=True)
+class Param:
+    """One parameter's declaration: its default and what it means (shown by ``--help``)."""
+
+    default: Any
+    help: str
+
+
+def plain(value: Any) -> str:
+    """A value as a user writes it after ``--set key=``: true/false, 0.3, energy."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        text = f"{value:.6g}"
+        return text if any(c in text for c in ".einf") else text + ".0"
+    return str(value)
+
+
 class Parameters(Mapping):
     """An immutable-by-convention mapping "section.key" -> value, created from scene defaults."""
 
     def __init__(self, defaults: Mapping[str, Any], sources: Mapping[str, str] = None):
+        """``defaults``: key -> value, or key -> :class:`Param` (a value with its meaning)."""
+        self._help = {k: v.help for k, v in defaults.items() if isinstance(v, Param)}
+        defaults = {k: (v.default if isinstance(v, Param) else v) for k, v in defaults.items()}
         self._defaults = dict(defaults)
         self._values = dict(defaults)
         self._sources = {key: "default" for key in self._values}
@@ -66,6 +88,10 @@ class Parameters(Mapping):
             raise ValueError(f"invalid value for {key}: {value!r} (expected {type(default).__name__})")
         self._values[key] = value
         self._sources[key] = source
+
+    def describe(self, key: str) -> str:
+        """The one-line meaning of ``key`` ("" where none is declared)."""
+        return self._help.get(key, "")
 
     def source(self, key: str) -> str:
         """Where the value of ``key`` came from: "default", "scene", or what :meth:`set` was told."""

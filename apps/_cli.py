@@ -38,22 +38,23 @@ from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput  
 SPH_PARAMETERS = {
     "sph.formulation": Param("energy", "SPH formulation: " + ", ".join(FORMULATIONS) + " (docs/energy-form.md)"),
     "sph.kernel": Param("cubic", "smoothing kernel: " + ", ".join(KERNEL_NAMES)),
-    "sph.eta": Param(1.2, "support radius H = 2 eta V^(1/d), V the particle volume (neighbours ~ (2 eta)^d)"),
-    "sph.cfl": Param(0.3, "Courant factor of dt = cfl h / v_sig, in (0, 1]"),
-    "sph.acc_cfl": Param(0.3, "acceleration factor of dt = acc_cfl sqrt(h / |a|), > 0"),
-    "sph.alpha": Param(1.0, "artificial viscosity alpha (Monaghan 1997), the ceiling with the switch; >= 0"),
-    "sph.beta": Param(3.0, "signal-velocity beta of the viscosity and the time step, >= 0"),
+    "sph.eta": Param(1.2, "support radius H = 2 eta V^(1/d), V the particle volume (neighbours ~ (2 eta)^d)",
+                     above=0.0),
+    "sph.cfl": Param(0.3, "Courant factor of dt = cfl h / v_sig", above=0.0, at_most=1.0),
+    "sph.acc_cfl": Param(0.3, "acceleration factor of dt = acc_cfl sqrt(h / |a|)", above=0.0),
+    "sph.alpha": Param(1.0, "artificial viscosity alpha (Monaghan 1997), the ceiling with the switch", at_least=0.0),
+    "sph.beta": Param(3.0, "signal-velocity beta of the viscosity and the time step", at_least=0.0),
     "sph.balsara": Param(False, "Balsara (1995) shear switch on the viscosity (2D and 3D)"),
-    "sph.h_tol": Param(1e-3, "smoothing-length iteration tolerance max |H_new / H - 1|, > 0"),
+    "sph.h_tol": Param(1e-3, "smoothing-length iteration tolerance max |H_new / H - 1|", above=0.0),
     "sph.h_max_iter": Param(30, "density passes per step before the h iteration counts as unconverged"),
     "sph.h_iterate_all": Param(False, "every h pass sums all particles, not only those whose H moved"),
     "sph.fixed_h": Param(False, "keep every support radius at its initial value"),
     "sph.guard": Param(True, "energy guards: a half kick lowers u by at most 1/sqrt(2), u above a floor"),
-    "sph.cell_fraction": Param(1.0, "neighbour-grid cell width over the median support radius, > 0"),
-    "sph.conductivity": Param(0.0, "Price (2008) artificial conductivity alpha_u; 0 = off"),
+    "sph.cell_fraction": Param(1.0, "neighbour-grid cell width over the median support radius", above=0.0),
+    "sph.conductivity": Param(0.0, "Price (2008) artificial conductivity alpha_u; 0 = off", at_least=0.0),
     "sph.alpha_switch": Param(False, "Morris & Monaghan (1997) per-particle alpha_i in [alpha_min, alpha]"),
-    "sph.alpha_min": Param(0.1, "floor of the switch's alpha_i, in [0, alpha]"),
-    "sph.alpha_decay": Param(0.1, "the switch's decay: alpha_i relaxes over h / (alpha_decay c), > 0"),
+    "sph.alpha_min": Param(0.1, "floor of the switch's alpha_i (at most sph.alpha)", at_least=0.0),
+    "sph.alpha_decay": Param(0.1, "the switch's decay: alpha_i relaxes over h / (alpha_decay c)", above=0.0),
     "sph.h_continuous": Param(False, "symmetrised formulations: H_i >= H_j - r_ij for every neighbour"),
     "sph.h_from": Param("formulation", "symmetrised formulations: H from the formulation's volume or the "
                                        "number density (formulation, number)"),
@@ -64,10 +65,10 @@ RUN_PARAMETERS = {
     "run.t_end": Param(1.0, "end time (--t-end)"),
     "run.max_steps": Param(0, "stop after this many steps; 0 = no limit (--max-steps)"),
     "run.max_wall_seconds": Param(0.0, "stop this many seconds after the start; 0 = no limit (--max-wall)"),
-    "run.output_dt": Param(0.1, "interval of outputs: diagnostics and frames"),
+    "run.output_dt": Param(0.1, "interval of outputs: diagnostics and frames", above=0.0),
     "run.frames": Param(True, "draw frames, video and plots (--no-frames: false)"),
-    "run.fps": Param(24, "frames per second of the video"),
-    "run.resolution": Param(512, "frame width in pixels, >= 16"),
+    "run.fps": Param(24, "frames per second of the video", above=0),
+    "run.resolution": Param(512, "frame width in pixels", at_least=16),
     "run.precision": Param("f64", "floating-point precision: f64 or f32 (--precision)"),
     "run.threads": Param(0, "CPU threads; 0 = all (--threads)"),
     "run.compare": Param(False, "run standard and energy SPH side by side (--compare)"),
@@ -229,8 +230,6 @@ def validate_common(scene: Scene, params: Parameters) -> None:
     wall = params["run.max_wall_seconds"]
     if not math.isfinite(wall) or wall < 0:
         raise ValueError(f"--max-wall must be a finite number of seconds >= 0, got {wall}")
-    if params["run.output_dt"] <= 0:
-        raise ValueError(f"run.output_dt must be > 0, got {params['run.output_dt']}")
     snapshot_dt = params["run.snapshot_dt"]
     if not math.isfinite(snapshot_dt) or snapshot_dt < 0:
         raise ValueError(f"--snapshot-dt must be a finite number >= 0, got {snapshot_dt}")
@@ -238,20 +237,9 @@ def validate_common(scene: Scene, params: Parameters) -> None:
         raise ValueError(f"--threads must be >= 0, got {params['run.threads']}")
     if params["run.precision"] not in ("f64", "f32"):
         raise ValueError(f"unknown precision {params['run.precision']!r} (choose from f64, f32)")
-    if params["run.resolution"] < 16:
-        raise ValueError(f"run.resolution must be >= 16 pixels, got {params['run.resolution']}")
-    if params["run.fps"] <= 0:
-        raise ValueError(f"run.fps must be > 0, got {params['run.fps']}")
     if scene.gamma_key and params[scene.gamma_key] <= 1.0:
         raise ValueError(f"gamma must be > 1, got {params[scene.gamma_key]}")
-    for key in ("sph.eta", "sph.cfl", "sph.acc_cfl", "sph.h_tol", "sph.cell_fraction", "sph.alpha_decay"):
-        if not params[key] > 0:
-            raise ValueError(f"{key} must be > 0, got {params[key]}")
-    if params["sph.cfl"] > 1.0:
-        raise ValueError(f"sph.cfl must be <= 1, got {params['sph.cfl']}")
-    for key in ("sph.alpha", "sph.beta", "sph.conductivity", "sph.alpha_min"):
-        if params[key] < 0:
-            raise ValueError(f"{key} must be >= 0, got {params[key]}")
+    params.check()  # the declared ranges (SPH_PARAMETERS, RUN_PARAMETERS, the scenes' own)
 
 
 def sim_config(scene: Scene, params: Parameters, formulation: str):

@@ -59,7 +59,6 @@ from . import _variants as variants
 
 log = logging.getLogger(__name__)
 
-KH_REFERENCE_TIME = 1.5
 MEANINGFUL_SECONDS = 0.5
 """Stepping time under which a rung's run time says more about fixed per-step costs than about
 the numerics (the report marks such rungs)."""
@@ -71,7 +70,7 @@ DEFAULT_FORMULATIONS = ("standard", "energy", "standard-gradh", "energy-seed", C
 
 def _kh_amplitude(run_dir: Path, summary: dict, formulation: str) -> Optional[float]:
     """M(1.5) of a KH rung, from its amplitude.csv (column ``formulation``)."""
-    from tisph.apps.kh import amplitude_at
+    from tisph.apps.kh import REFERENCE_TIME, amplitude_at
 
     path = run_dir / "amplitude.csv"
     if not path.exists():
@@ -82,7 +81,7 @@ def _kh_amplitude(run_dir: Path, summary: dict, formulation: str) -> Optional[fl
             if row.get(formulation) not in (None, ""):
                 times.append(float(row["t"]))
                 values.append(float(row[formulation]))
-    return amplitude_at(times, values, KH_REFERENCE_TIME)
+    return amplitude_at(times, values, REFERENCE_TIME)
 
 
 def _blob_fraction(run_dir: Path, summary: dict, formulation: str) -> Optional[float]:

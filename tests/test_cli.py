@@ -232,3 +232,17 @@ def test_a_bad_config_file_is_a_one_line_error(text, message, tmp_path, capsys):
     assert code == EXIT_BAD_INPUT
     assert len(stderr.strip().splitlines()) == 1 and message in stderr
     assert not (tmp_path / "never").exists()
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("sph.cfl=1.5", "sph.cfl must be <= 1, got 1.5"),
+    ("sph.eta=0", "sph.eta must be > 0, got 0.0"),
+    ("sph.beta=-2", "sph.beta must be >= 0, got -2.0"),
+    ("run.resolution=8", "run.resolution must be >= 16, got 8"),
+])
+def test_declared_ranges_are_enforced_and_shown_in_the_help(setting, message, tmp_path, capsys):
+    code, _, stderr = run_main(sod, ["--set", setting, "--out", str(tmp_path / "never")], capsys)
+    assert code == EXIT_BAD_INPUT and stderr.strip() == f"error: {message}"
+    key = setting.split("=")[0]
+    bound = message.split(" must be ")[1].split(",")[0]
+    assert bound in sod.SCENE.parameters().describe(key).rsplit("[", 1)[1]

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Mapping, Optional
 
 
 def parse_value(key: str, text: str, default: Any) -> Any:
@@ -37,10 +37,31 @@ def parse_value(key: str, text: str, default: Any) -> Any:
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter's declaration: its default and what it means (shown by ``--help``)."""
+    """One parameter's declaration: its default, what it means (shown by ``--help``) and, for
+    numbers, its allowed range (``above`` / ``at_least`` a lower bound, ``at_most`` an upper one),
+    which :meth:`Parameters.check` enforces."""
 
     default: Any
     help: str
+    above: Optional[float] = None
+    at_least: Optional[float] = None
+    at_most: Optional[float] = None
+
+    def violation(self, key: str, value: Any) -> str:
+        """The one-line error for a value out of range ("" when it is in range)."""
+        if self.above is not None and not value > self.above:
+            return f"{key} must be > {self.above:g}, got {value}"
+        if self.at_least is not None and not value >= self.at_least:
+            return f"{key} must be >= {self.at_least:g}, got {value}"
+        if self.at_most is not None and not value <= self.at_most:
+            return f"{key} must be <= {self.at_most:g}, got {value}"
+        return ""
+
+    def range_text(self) -> str:
+        parts = [f"> {self.above:g}" if self.above is not None else "",
+                 f">= {self.at_least:g}" if self.at_least is not None else "",
+                 f"<= {self.at_most:g}" if self.at_most is not None else ""]
+        return ", ".join(p for p in parts if p)
 
 
 def plain(value: Any) -> str:
@@ -58,7 +79,8 @@ class Parameters(Mapping):
 
     def __init__(self, defaults: Mapping[str, Any], sources: Mapping[str, str] = None):
         """``defaults``: key -> value, or key -> :class:`Param` (a value with its meaning)."""
-        self._help = {k: v.help for k, v in defaults.items() if isinstance(v, Param)}
+        self._declared = {k: v for k, v in defaults.items() if isinstance(v, Param)}
+        self._help = {k: v.help for k, v in self._declared.items()}
         defaults = {k: (v.default if isinstance(v, Param) else v) for k, v in defaults.items()}
         self._defaults = dict(defaults)
         self._values = dict(defaults)
@@ -90,8 +112,19 @@ class Parameters(Mapping):
         self._sources[key] = source
 
     def describe(self, key: str) -> str:
-        """The one-line meaning of ``key`` ("" where none is declared)."""
-        return self._help.get(key, "")
+        """The one-line meaning of ``key`` and its allowed range ("" where none is declared)."""
+        text = self._help.get(key, "")
+        declared = self._declared.get(key)
+        if declared is not None and declared.range_text() and text:
+            text += f" [{declared.range_text()}]"
+        return text
+
+    def check(self) -> None:
+        """ValueError naming the first value outside its declared range."""
+        for key, declared in self._declared.items():
+            message = declared.violation(key, self._values[key])
+            if message:
+                raise ValueError(message)
 
     def source(self, key: str) -> str:
         """Where the value of ``key`` came from: "default", "scene", or what :meth:`set` was told."""

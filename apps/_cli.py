@@ -536,10 +536,10 @@ def _resume_frames(directory: Path, count: int):
     for stale in list_frames(directory)[count:]:
         stale.unlink()
     if kept:
-        from PIL import Image
+        import imageio.v3 as iio
 
-        with Image.open(kept[0]) as first:
-            frames._size = first.size  # FrameSequence has no public resume; it numbers by _paths
+        height, width = iio.improps(kept[0]).shape[:2]
+        frames._size = (width, height)  # FrameSequence has no public resume; it numbers by _paths
         frames._paths = list(kept)
     return frames
 

@@ -1,9 +1,10 @@
 """Frame sequences on disk and their encoding to H.264 MP4.
 
 Frames are PNG files ``frame_00000.png``, ``frame_00001.png``, ... in one directory, all of the
-same even size (H.264 with yuv420p chroma subsampling needs even width and height). The video
-is encoded by the ffmpeg binary that ships with ``imageio-ffmpeg``, one frame at a time, so a
-long run never holds its frames in memory.
+same even size (H.264 with yuv420p chroma subsampling needs even width and height).  Frames
+are written and read, and the video encoded, through imageio: its FFMPEG plugin drives the ffmpeg
+binary that ships with ``imageio-ffmpeg``, one frame at a time, so a long run never holds its
+frames in memory.
 """
 from __future__ import annotations
 
@@ -14,9 +15,9 @@ import re
 from pathlib import Path
 from typing import Iterable, List, Optional, Tuple, Union
 
-import imageio_ffmpeg
+import imageio.v2 as imageio_v2
+import imageio.v3 as iio
 import numpy as np
-from PIL import Image
 
 from tisph.colour import even_size
 
@@ -99,7 +100,7 @@ class FrameSequence:
         path = self.directory / FRAME_NAME.format(len(self._paths))
         tmp = path.with_name(f".{path.name}.tmp")
         try:
-            Image.fromarray(frame).save(tmp, format="PNG")
+            iio.imwrite(tmp, frame, extension=".png")
         except BaseException:
             tmp.unlink(missing_ok=True)
             raise
@@ -117,8 +118,10 @@ def _frame_paths(frames) -> List[Path]:
 
 
 def _read_frame(path: Path) -> np.ndarray:
-    with Image.open(path) as picture:
-        return np.ascontiguousarray(even_size(np.asarray(picture.convert("RGB"))))
+    image = iio.imread(path)
+    if image.ndim == 2:  # grey
+        image = np.repeat(image[:, :, None], 3, axis=2)
+    return np.ascontiguousarray(even_size(image[:, :, :3].astype(np.uint8, copy=False)))
 
 
 def encode_mp4(
@@ -146,26 +149,19 @@ def encode_mp4(
 
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
+    tmp = out.with_name(f".{out.name}.tmp.mp4")  # imageio picks its ffmpeg writer by the extension
 
     first = _read_frame(paths[0])
     height, width = first.shape[:2]
-    writer = imageio_ffmpeg.write_frames(
-        str(tmp),
-        (width, height),
-        pix_fmt_in="rgb24",
-        pix_fmt_out="yuv420p",
-        fps=fps_value,
-        quality=None,
-        codec="libx264",
+    writer = imageio_v2.get_writer(
+        tmp, format="FFMPEG", mode="I", fps=fps_value, codec="libx264", quality=None,
+        pixelformat="yuv420p",
         macro_block_size=1,  # sizes are already even; never let ffmpeg rescale
         ffmpeg_log_level="error",
-        output_params=["-crf", str(int(crf)), "-preset", preset, "-movflags", "+faststart",
-                       "-f", "mp4"],
+        output_params=["-crf", str(int(crf)), "-preset", preset, "-movflags", "+faststart", "-f", "mp4"],
     )
     try:
-        writer.send(None)
-        writer.send(first)
+        writer.append_data(first)
         for path in paths[1:]:
             frame = _read_frame(path)
             if frame.shape != first.shape:
@@ -173,7 +169,7 @@ def encode_mp4(
                     f"frame {str(path)!r} has size {frame.shape[1]}x{frame.shape[0]}, "
                     f"but the first frame is {width}x{height}"
                 )
-            writer.send(frame)
+            writer.append_data(frame)
         writer.close()
     except BaseException:
         writer.close()
@@ -195,11 +191,8 @@ def read_video_metadata(path: PathLike) -> dict:
     video = Path(path)
     if not video.is_file():
         raise FileNotFoundError(f"no video file at {str(video)!r}")
-    reader = imageio_ffmpeg.read_frames(str(video))
-    try:
-        return dict(next(reader))
-    finally:
-        reader.close()
+    with imageio_v2.get_reader(video, format="FFMPEG") as reader:
+        return dict(reader.get_meta_data())
 
 
 def read_video_info(path: PathLike) -> Tuple[int, int, int]:
@@ -207,11 +200,7 @@ def read_video_info(path: PathLike) -> Tuple[int, int, int]:
     video = Path(path)
     if not video.is_file():
         raise FileNotFoundError(f"no video file at {str(video)!r}")
-    reader = imageio_ffmpeg.read_frames(str(video))
-    try:
-        meta = next(reader)
+    with imageio_v2.get_reader(video, format="FFMPEG") as reader:
+        width, height = reader.get_meta_data()["size"]
         n_frames = sum(1 for _ in reader)
-    finally:
-        reader.close()
-    width, height = meta["size"]
     return n_frames, int(width), int(height)

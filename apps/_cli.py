@@ -16,10 +16,8 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import logging
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -626,7 +624,6 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
     atomic_write_text(out / "config.toml", params.to_toml())
     log_label = f"{scene.name} [{','.join(formulations)}]"
     progress = Progress(log_label, params["run.t_end"], params["run.progress_seconds"], args.quiet)
-    t_end = params["run.t_end"]
     max_steps = params["run.max_steps"]
     code = 0
     live = LiveView(ctx, args, advance=_advance, write_snapshot=write_run_snapshot) if getattr(args, "gui", False) else None

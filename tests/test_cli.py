@@ -246,3 +246,20 @@ def test_declared_ranges_are_enforced_and_shown_in_the_help(setting, message, tm
     key = setting.split("=")[0]
     bound = message.split(" must be ")[1].split(",")[0]
     assert bound in sod.SCENE.parameters().describe(key).rsplit("[", 1)[1]
+
+
+def test_help_version_and_errors_print_nothing_but_their_own_text(tmp_path):
+    env = {k: v for k, v in __import__("os").environ.items() if k != "ENABLE_TAICHI_HEADER_PRINT"}
+    runs = {
+        "--version": subprocess.run([sys.executable, "-m", "tisph.apps.kh", "--version"],
+                                    capture_output=True, text=True, timeout=120, env=env),
+        "--help": subprocess.run([sys.executable, "-m", "tisph.apps.kh", "--help"],
+                                 capture_output=True, text=True, timeout=120, env=env),
+        "error": subprocess.run([sys.executable, "-m", "tisph.apps.kh", "--n", "-1", "--out", str(tmp_path / "x")],
+                                capture_output=True, text=True, timeout=120, env=env),
+    }
+    assert runs["--version"].stdout.strip() == "tisph 0.2.0"
+    assert runs["--help"].stdout.startswith("usage: python -m tisph.apps.kh")
+    assert runs["error"].stdout == "" and runs["error"].stderr.strip() == "error: --n must be a positive integer, got -1"
+    for proc in runs.values():
+        assert "[Taichi]" not in proc.stdout + proc.stderr

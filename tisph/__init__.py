@@ -4,7 +4,14 @@ The library never calls ``ti.init`` at import; :mod:`tisph.backend` does that on
 start from :func:`scene`; the engine itself is :class:`tisph.simulation.Simulation`.
 """
 
+import os as _os
+
 __version__ = "0.2.0"
+
+# Taichi prints a version banner on stdout when it is imported, before any option is parsed, so
+# it would precede --help, --version and every one-line error; summary.json records the
+# versions instead (ENABLE_TAICHI_HEADER_PRINT=1 brings the banner back)
+_os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")
 
 
 def scene(name: str, **options):

@@ -542,10 +542,23 @@ def _resume_frames(directory: Path, count: int):
     return frames
 
 
+def run_formulations(params: Parameters) -> list:
+    """The formulations a run steps: standard and energy with run.compare, else sph.formulation."""
+    return ["standard", "energy"] if params["run.compare"] else [params["sph.formulation"]]
+
+
+def new_runs(scene: Scene, params: Parameters) -> list:
+    """One Run per formulation, each on its own copy of the scene's initial state (not initialised)."""
+    from tisph.simulation import Simulation
+
+    state = scene.build(params)
+    return [Run(f, Simulation(state.copy(), sim_config(scene, params, f))) for f in run_formulations(params)]
+
+
 def check_size(scene: Scene, params: Parameters, runs: int, dry_run: bool) -> bool:
     """Size the run before generating it (apps/_size.py): with ``dry_run`` print the size and return
     True (nothing is written); raise BadInput when it would not fit in the available memory."""
-    from ._size import _gib, available_memory, estimate
+    from ._size import available_memory, estimate, format_bytes
 
     try:
         size = estimate(scene, params, runs)
@@ -557,7 +570,7 @@ def check_size(scene: Scene, params: Parameters, runs: int, dry_run: bool) -> bo
     available = available_memory()
     if available is not None and size.bytes > available:
         raise BadInput(f"--n {params['run.n']}: about {size.particles:,} particles need about "
-                       f"{_gib(size.bytes)} of memory, but {_gib(available)} is available")
+                       f"{format_bytes(size.bytes)} of memory, but {format_bytes(available)} is available")
     return False
 
 
@@ -578,13 +591,12 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
     from tisph.integrator import InstabilityError
     from tisph.neighbours import GridError
     from tisph.run import Interrupted
-    from tisph.simulation import Simulation
 
     from ._gui import STOPPED_BY_USER, LiveView, StoppedByUser, check_gui
 
     check_gui(scene, params, args)
     wall0 = time.perf_counter()
-    formulations = ["standard", "energy"] if params["run.compare"] else [params["sph.formulation"]]
+    formulations = run_formulations(params)
     restart = getattr(args, "restart_snapshot", None)
     if restart is None and check_size(scene, params, len(formulations), getattr(args, "dry_run", False)):
         return 0
@@ -595,8 +607,7 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
         if restart is not None:
             runs = [restore_run(scene, params, restart)]
         else:
-            state = scene.build(params)
-            runs = [Run(f, Simulation(state.copy(), sim_config(scene, params, f))) for f in formulations]
+            runs = new_runs(scene, params)
     except (ValueError, GridError) as exc:
         raise BadInput(str(exc)) from None
     out = Path(args.out)

@@ -34,11 +34,12 @@ class RunSize:
     seconds: float
 
     def describe(self) -> str:
-        return (f"about {self.particles:,} particles, {_gib(self.bytes)} of memory, "
+        return (f"about {self.particles:,} particles, {format_bytes(self.bytes)} of memory, "
                 f"about {self.steps:,} steps and {_duration(self.seconds)} (rough)")
 
 
-def _gib(nbytes: float) -> str:
+def format_bytes(nbytes: float) -> str:
+    """A memory size for a message: MiB, or GiB from a quarter GiB on."""
     if nbytes < 2 ** 20:
         return "under 1 MiB"
     return f"{nbytes / 2 ** 30:.2f} GiB" if nbytes >= 2 ** 28 else f"{nbytes / 2 ** 20:.0f} MiB"
@@ -60,7 +61,7 @@ def available_memory() -> int | None:
                 if line.startswith("MemAvailable:"):
                     return int(line.split()[1]) * 1024
     except OSError:
-        pass
+        pass  # no /proc: ask the C library below
     try:
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):

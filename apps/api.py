@@ -42,7 +42,6 @@ class SceneRun:
         import importlib
 
         from tisph import backend
-        from tisph.simulation import Simulation
 
         try:
             self.scene = importlib.import_module(f"tisph.apps.{name}").SCENE
@@ -77,9 +76,7 @@ class SceneRun:
             self.ctx.time = self.time
             self.ctx.output_index = _cli.last_output_index(params, self.time)
             return
-        formulations = ["standard", "energy"] if compare else [params["sph.formulation"]]
-        state = self.scene.build(params)
-        runs = [_cli.Run(f, Simulation(state.copy(), _cli.sim_config(self.scene, params, f))) for f in formulations]
+        runs = _cli.new_runs(self.scene, params)
         self.ctx = _cli.RunContext(self.scene, params, out, runs)
         for run in runs:
             run.sim.initialise()

@@ -54,10 +54,7 @@ class NeighbourGrid:
         self.store = store
         self.dim = store.dim
         if box is not None:
-            box = tuple(float(b) for b in box)
-            if len(box) != self.dim or min(box) <= 0:
-                raise ValueError(f"box {list(box)} does not fit a {self.dim}D run")
-            store.resize(store.n, box)
+            store.resize(store.n, box)  # checks the box
         if cell_fraction <= 0:
             raise ValueError(f"cell_fraction must be positive, got {cell_fraction}")
         self.cell_fraction = float(cell_fraction)

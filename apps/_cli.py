@@ -30,6 +30,7 @@ from tisph import __version__
 from tisph.formulations import FORMULATIONS
 from tisph.kernels import KERNEL_NAMES
 from tisph.params import Param, Parameters, plain
+from tisph.run import Observer, Run, Runner, SnapshotWriter, last_output_index
 
 from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput  # noqa: F401 (re-exported)
 
@@ -256,27 +257,10 @@ def sim_config(scene: Scene, params: Parameters, formulation: str):
 
 
 @dataclass
-class Run:
-    """One formulation's simulation inside a scene run."""
-
-    formulation: str
-    sim: object
-    status: str = "ok"
-    step_seconds: float = 0.0
-    stalled: int = 0
-    series: dict = field(default_factory=dict)
-    snapshots: list = field(default_factory=list)
-    snapshot_index: int = 0
-    snapshot_seconds: float = 0.0
-    restarted_from: Optional[str] = None
-    restart_steps: int = 0  # steps the restored simulation had already taken
-
-    def record(self, name: str, t: float, value) -> None:
-        self.series.setdefault(name, []).append((float(t), value))
-
-
-@dataclass
 class RunContext:
+    """What a scene's ``on_output`` and ``finish`` see: the runs, the output directory, the
+    frame sequence (None under --no-frames) and the current output (index, time)."""
+
     scene: Scene
     params: Parameters
     out: Path
@@ -286,43 +270,44 @@ class RunContext:
     output_index: int = 0
     time: float = 0.0
     extra: dict = field(default_factory=dict)
-    stop: object = None  # tisph.run.StopSignals of the run (None: signals are not watched)
-    deadline: Optional[float] = None  # time.perf_counter() at which stepping stops (run.max_wall_seconds)
 
 
-class Progress:
-    """Progress lines (simulated time, step, dt, ETA) on stdout, at most one per interval.
+class SceneOutputs(Observer):
+    """Calls the scene's ``on_output(ctx)`` at t = 0 and at every output time."""
 
-    The ETA extrapolates the rate of simulated time per second measured from the end of the first
-    step on, so set-up and compilation (which fall before and inside the first step) do not
-    count; the line reports the last step's dt.
-    """
+    def __init__(self, ctx: RunContext):
+        self.ctx = ctx
 
-    def __init__(self, label: str, t_end: float, interval: float, quiet: bool):
-        self.label, self.t_end, self.interval, self.quiet = label, t_end, interval, quiet
-        self.start = time.perf_counter()
-        self.last = -math.inf
-        self.first = None  # (wall time, t) at the end of the first step
-        self.last_dt = 0.0
+    def output(self, runner) -> None:
+        self.ctx.time, self.ctx.output_index = runner.time, runner.output_index
+        if self.ctx.scene.on_output:
+            self.ctx.scene.on_output(self.ctx)
 
-    def update(self, t: float, step: int, dt: float, force: bool = False) -> None:
-        now = time.perf_counter()
-        if dt > 0:
-            self.last_dt = dt
-        if self.first is None and step > 0:
-            self.first = (now, t)
-        if self.quiet or (not force and now - self.last < self.interval):
-            return
-        self.last = now
-        elapsed = now - self.start
-        eta = math.inf
-        if t >= self.t_end:
-            eta = 0.0
-        elif self.first is not None and t > self.first[1]:
-            eta = (now - self.first[0]) * (self.t_end - t) / (t - self.first[1])
-        eta_text = f"{eta:6.1f} s" if math.isfinite(eta) else "     ?"
-        print(f"{self.label}: t = {t:.4f} / {self.t_end:g}  step {step:6d}  dt {self.last_dt:.3e}  "
-              f"ETA {eta_text}  ({elapsed:.1f} s)", flush=True)
+
+def snapshot_writer(ctx: RunContext) -> Optional[SnapshotWriter]:
+    """DIR/snapshots/ restart files of the scene's runs (None with run.snapshots = false)."""
+    if not ctx.params["run.snapshots"]:
+        return None
+    return SnapshotWriter(ctx.out / "snapshots", parameters=ctx.params.flat_colon(),
+                          code={"Scene": ctx.scene.name}, meta={"scene": ctx.scene.name})
+
+
+def make_runner(ctx: RunContext, observers=(), *, watch_signals: bool = True,
+                wall_start: Optional[float] = None) -> Runner:
+    """The :class:`tisph.run.Runner` of a scene run: its schedule and limits from the parameters,
+    the scene's outputs first among the observers."""
+    params = ctx.params
+    return Runner(ctx.runs, t_end=params["run.t_end"], output_dt=params["run.output_dt"],
+                  snapshot_dt=params["run.snapshot_dt"], snapshots=snapshot_writer(ctx),
+                  max_steps=params["run.max_steps"], max_wall_seconds=params["run.max_wall_seconds"],
+                  max_projected_steps=params["run.max_projected_steps"],
+                  observers=[SceneOutputs(ctx), *observers], watch_signals=watch_signals, wall_start=wall_start)
+
+
+def restore_run(scene: Scene, params: Parameters, snapshot) -> Run:
+    """The Run stored in a snapshot, ready for its next step (no initialise: bitwise restart)."""
+    return Run.restore(snapshot, sim_config(scene, params, params["sph.formulation"]),
+                       params["run.t_end"], params["run.output_dt"])
 
 
 def _jsonable(value):
@@ -404,67 +389,6 @@ def write_summary(ctx: RunContext, wall: float) -> dict:
     return summary
 
 
-def _advance(ctx: RunContext, run: Run, t_target: float, max_steps: int, progress: Progress) -> bool:
-    """Step ``run`` to ``t_target`` (or max_steps) with :func:`tisph.run.advance`; False when
-    max_steps stopped it first.  A time step collapsed so far that finishing would take more than
-    ``run.max_projected_steps`` further steps stops the run as unstable."""
-    from tisph.run import advance
-
-    reached, run.stalled, seconds = advance(
-        run.sim, t_target, max_steps=max_steps, stop=ctx.stop, t_end=ctx.params["run.t_end"],
-        max_projected_steps=ctx.params["run.max_projected_steps"], stalled=run.stalled,
-        on_step=lambda sim, dt: progress.update(sim.time, sim.stats.steps, dt), deadline=ctx.deadline)
-    run.step_seconds += seconds
-    return reached
-
-
-# -- snapshots and restart -----------------------------------------------------------------------
-
-def output_schedule(params: Parameters, t_start: float = 0.0):
-    """The run's stop times after ``t_start`` (:func:`tisph.run.output_schedule` of its parameters)."""
-    from tisph.run import output_schedule as schedule
-
-    snapshot_dt = params["run.snapshot_dt"] if params["run.snapshots"] else 0.0
-    return schedule(params["run.t_end"], params["run.output_dt"], snapshot_dt, t_start)
-
-
-def last_output_index(params: Parameters, t: float) -> int:
-    """Index of the last output time a run at time ``t`` has passed (0: only the initial one)."""
-    from tisph.run import last_output_index as last
-
-    return last(params["run.t_end"], params["run.output_dt"], t)
-
-
-def write_run_snapshot(ctx: RunContext, run: Run) -> Optional[Path]:
-    """DIR/snapshots/snapshot_NNNN.hdf5 of one run (DIR/snapshots/<formulation>/ with run.compare).
-
-    The snapshot is a restart file (tisph.io.write_simulation_snapshot) and records the runner's
-    own state: scene, snapshot number, stalled-step count and the recorded series.  A failed
-    write (disk full, ...) is logged and the run goes on.
-    """
-    from tisph import io
-
-    if not ctx.params["run.snapshots"]:
-        return None
-    folder = ctx.out / "snapshots"
-    if len(ctx.runs) > 1:
-        folder = folder / run.formulation
-    path = folder / f"snapshot_{run.snapshot_index:04d}.hdf5"
-    runner = {"scene": ctx.scene.name, "formulation": run.formulation, "snapshot_index": run.snapshot_index,
-              "stalled": run.stalled, "series": run.series}
-    t0 = time.perf_counter()
-    try:
-        io.write_simulation_snapshot(path, run.sim, parameters=ctx.params.flat_colon(),
-                                     code={"Scene": ctx.scene.name}, runner=runner)
-    except (OSError, ValueError) as exc:
-        logging.getLogger(__name__).error("could not write snapshot %s: %s", path, exc)
-        return None
-    run.snapshot_seconds += time.perf_counter() - t0
-    run.snapshots.append(str(path))
-    run.snapshot_index += 1
-    return path
-
-
 def load_restart(scene: Scene, params: Parameters, path: str):
     """Read ``--restart SNAPSHOT`` and take its parameters (the command line is applied after).
 
@@ -504,25 +428,6 @@ def check_restart(scene: Scene, params: Parameters, snapshot) -> None:
         raise ValueError("--restart continues one formulation; run.compare must be false")
     if scene.dim(params) != snapshot.dim:
         raise ValueError(f"snapshot {snapshot.path} is {snapshot.dim}D but this scene is {scene.dim(params)}D")
-
-
-def restore_run(scene: Scene, params: Parameters, snapshot) -> Run:
-    """The Run stored in a snapshot, ready for its next step (no initialise: bitwise restart)."""
-    from tisph import io
-    from tisph.run import passed
-
-    formulation = params["sph.formulation"]
-    sim = io.simulation_from_snapshot(snapshot, sim_config(scene, params, formulation))
-    runner = snapshot.restart["runner"]
-    # a run stopped by max_steps had on_output called at its stopping time; the restarted run
-    # repeats the outputs after the last one it passed, so their records are dropped
-    k_last = last_output_index(params, sim.time)
-    t_last = min(params["run.t_end"], k_last * params["run.output_dt"]) if k_last else 0.0
-    series = {k: [tuple(p) for p in v if passed(float(p[0]), t_last)] for k, v in runner.get("series", {}).items()}
-    run = Run(formulation, sim, stalled=int(runner.get("stalled", 0)), series=series,
-              snapshot_index=int(runner.get("snapshot_index", -1)) + 1, restarted_from=str(snapshot.path),
-              restart_steps=sim.stats.steps)
-    return run
 
 
 def _resume_frames(directory: Path, count: int):
@@ -576,23 +481,12 @@ def check_size(scene: Scene, params: Parameters, runs: int, dry_run: bool) -> bo
 
 def execute(scene: Scene, params: Parameters, args) -> int:
     """Run a validated scene; returns the exit status."""
-    from tisph.run import StopSignals
-
-    stop = StopSignals()
-    try:
-        return _execute(scene, params, args, stop)
-    finally:
-        stop.__exit__()  # the previous signal handlers, whatever happened
-
-
-def _execute(scene: Scene, params: Parameters, args, stop) -> int:
     from tisph import backend, engine as engines
     from tisph.atomic import atomic_write_text
-    from tisph.integrator import InstabilityError
     from tisph.neighbours import GridError
-    from tisph.run import Interrupted
 
-    from ._gui import STOPPED_BY_USER, LiveView, StoppedByUser, check_gui
+    from ._gui import STOPPED_BY_USER, LiveView, check_gui
+    from ._progress import ProgressObserver
 
     check_gui(scene, params, args)
     wall0 = time.perf_counter()
@@ -615,15 +509,14 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise BadInput(f"cannot create output directory {str(out)!r}: {exc.strerror}") from None
-    ctx = RunContext(scene, params, out, runs, stop=stop,
-                     deadline=wall0 + params["run.max_wall_seconds"] if params["run.max_wall_seconds"] > 0 else None)
+    ctx = RunContext(scene, params, out, runs)
     # set-up before the first pass: initial state and engines (a new engine compiles during
     # the initial passes and first step, which the step time then includes)
     ctx.extra.setdefault("summary", {}).update(
         startup_seconds=time.perf_counter() - wall0, engines_built=engines.stats.built - built0)
     if restart is not None:
         ctx.time = runs[0].sim.time
-        ctx.output_index = last_output_index(params, ctx.time)
+        ctx.output_index = last_output_index(params["run.t_end"], params["run.output_dt"], ctx.time)
     if params["run.frames"] and scene.has_frames:
         from tisph.video import FrameSequence
 
@@ -633,105 +526,62 @@ def _execute(scene: Scene, params: Parameters, args, stop) -> int:
             ctx.frames = FrameSequence(out / "frames")
         ctx.video = Path(args.video) if args.video else out / f"{scene.name}.mp4"
     atomic_write_text(out / "config.toml", params.to_toml())
-    log_label = f"{scene.name} [{','.join(formulations)}]"
-    progress = Progress(log_label, params["run.t_end"], params["run.progress_seconds"], args.quiet)
-    max_steps = params["run.max_steps"]
-    code = 0
-    live = LiveView(ctx, args, advance=_advance, write_snapshot=write_run_snapshot) if getattr(args, "gui", False) else None
-    stop.__enter__()
-    # what exists now (the engines' compiled kernels above all) is left out of the cyclic garbage
-    # collector's passes while the run steps: a full pass over it costs tens of milliseconds,
-    # which would land at random in the step times
-    gc.collect()
-    gc.freeze()
-    try:
-        if restart is None:
-            for run in runs:
-                t0 = time.perf_counter()
-                run.sim.initialise()
-                run.step_seconds += time.perf_counter() - t0
-            if scene.on_output:
-                scene.on_output(ctx)
-            if params["run.snapshot_dt"] > 0:
-                for run in runs:
-                    write_run_snapshot(ctx, run)
-        reached = True
-        for t_next, k, snapshot_due in output_schedule(params, ctx.time):
-            if live is not None:
-                reached = live.advance(t_next, max_steps, progress) and reached
-            else:
-                for run in runs:
-                    reached = _advance(ctx, run, t_next, max_steps, progress) and reached
-            if k is not None:
-                ctx.time = t_next
-                ctx.output_index = k
-                if scene.on_output:
-                    scene.on_output(ctx)
-            if not reached:
-                break
-            if snapshot_due:
-                for run in runs:
-                    write_run_snapshot(ctx, run)
-        if not reached:
-            for run in runs:
-                if max_steps and run.sim.stats.steps >= max_steps:
-                    run.status = f"stopped at max_steps = {max_steps} (t = {run.sim.time:.6g})"
-                else:
-                    run.status = (f"stopped at the wall-clock limit run.max_wall_seconds = "
-                                  f"{params['run.max_wall_seconds']:g} (t = {run.sim.time:.6g})")
-    except (InstabilityError, GridError) as exc:
-        for run in runs:
-            if run.status == "ok":
-                run.status = f"unstable: {exc}"
-        print(f"error: {exc}", file=sys.stderr)
-        code = EXIT_UNSTABLE
-    except StoppedByUser:
-        for run in runs:
-            run.status = STOPPED_BY_USER
-    except (KeyboardInterrupt, Interrupted):
-        for run in runs:
-            run.status = "interrupted"
-        print(f"interrupted ({stop.signal or 'SIGINT'}): writing the final snapshot and summary", file=sys.stderr)
-        code = EXIT_INTERRUPTED
-    finally:
-        stop.finishing()  # from here on a signal is recorded, the run finishes
-        gc.unfreeze()
-    if not stop.hard:
-        for run in runs:
-            if not run.status.startswith("unstable"):
-                write_run_snapshot(ctx, run)
-    for run in runs:
-        progress.update(run.sim.time, run.sim.stats.steps, 0.0, force=True)
-    errors = {}
-    for run in runs:
-        try:
-            errors[run.formulation] = scene.evaluate(run, params)
-        except Exception as exc:  # an unstable state may not be evaluable: say so, keep going
-            errors[run.formulation] = {}
-            logging.getLogger(__name__).warning("could not evaluate %s: %s", run.formulation, exc)
-    ctx.extra["errors"] = errors
-    if scene.finish:
-        scene.finish(ctx)
-    if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not stop.signal:
-        from tisph.video import encode_mp4
-
-        encode_mp4(ctx.frames, ctx.video, fps=params["run.fps"])
-    if stop.signal and code in (0, EXIT_INTERRUPTED):
-        for run in runs:
-            run.status = "interrupted"
-        code = EXIT_INTERRUPTED
-    wall = time.perf_counter() - wall0
-    summary = write_summary(ctx, wall)
-    stop.__exit__()
-    if not args.quiet:
-        for form, errs in errors.items():
-            text = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in errs.items())
-            print(f"{scene.name} [{form}] errors: {text}" if text else
-                  f"{scene.name} [{form}]: no error is defined at t = {ctx.runs[0].sim.time:.6g} (summary.json has the rest)")
-        print(f"wall time {wall:.2f} s, status {summary['status']}, wrote {out}")
+    observers = [ProgressObserver(f"{scene.name} [{','.join(formulations)}]", params["run.t_end"],
+                                  params["run.progress_seconds"], quiet=args.quiet)]
+    live = LiveView(ctx, args) if getattr(args, "gui", False) else None
     if live is not None:
-        live.close(hold=getattr(args, "hold", False) and code == 0 and summary["status"] != STOPPED_BY_USER)
-    return code
+        observers.append(live)
+    runner = make_runner(ctx, observers, wall_start=wall0)
+    try:
+        # what exists now (the engines' compiled kernels above all) is left out of the cyclic garbage
+        # collector's passes while the run steps: a full pass over it costs tens of milliseconds,
+        # which would land at random in the step times
+        gc.collect()
+        gc.freeze()
+        try:
+            outcome = runner.run()
+        finally:
+            gc.unfreeze()
+        code = 0
+        if outcome == "unstable":
+            print(f"error: {runner.error}", file=sys.stderr)
+            code = EXIT_UNSTABLE
+        elif outcome == "interrupted":
+            print(f"interrupted ({runner.interrupted() or 'SIGINT'}): writing the final snapshot and summary",
+                  file=sys.stderr)
+            code = EXIT_INTERRUPTED
+        errors = {}
+        for run in runs:
+            try:
+                errors[run.formulation] = scene.evaluate(run, params)
+            except Exception as exc:  # an unstable state may not be evaluable: say so, keep going
+                errors[run.formulation] = {}
+                logging.getLogger(__name__).warning("could not evaluate %s: %s", run.formulation, exc)
+        ctx.extra["errors"] = errors
+        if scene.finish:
+            scene.finish(ctx)
+        if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not runner.interrupted():
+            from tisph.video import encode_mp4
+
+            encode_mp4(ctx.frames, ctx.video, fps=params["run.fps"])
+        if runner.interrupted() and code in (0, EXIT_INTERRUPTED):
+            for run in runs:
+                run.status = "interrupted"
+            code = EXIT_INTERRUPTED
+        wall = time.perf_counter() - wall0
+        summary = write_summary(ctx, wall)
+        if not args.quiet:
+            for form, errs in errors.items():
+                text = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in errs.items())
+                print(f"{scene.name} [{form}] errors: {text}" if text else
+                      f"{scene.name} [{form}]: no error is defined at t = {ctx.runs[0].sim.time:.6g} (summary.json has the rest)")
+            print(f"wall time {wall:.2f} s, status {summary['status']}, wrote {out}")
+        runner.release_signals()
+        if live is not None:
+            live.close(hold=getattr(args, "hold", False) and code == 0 and summary["status"] != STOPPED_BY_USER)
+        return code
+    finally:
+        runner.release_signals()  # the previous signal handlers, whatever happened
 
 
 def main(scene: Scene, argv=None) -> int:

@@ -13,10 +13,9 @@ Keys (:data:`KEYS`)::
     l       log / linear colour scale s      write a snapshot now
     r       start / stop recording    q, Esc quit (the run ends as "stopped by user")
 
-The runner (:func:`tisph.apps._cli.execute`) keeps its output schedule (outputs, periodic
-snapshots, the final snapshot and summary.json); :meth:`LiveView.advance` replaces its stepping
-loop with one that steps one time step at a time (so that pause and single steps work) and polls
-the window between steps.  Drawing a frame costs several time steps at 512^2 pixels, so a frame
+The window is an observer of the run's :class:`tisph.run.Runner`, which keeps its output
+schedule (outputs, periodic snapshots, the final snapshot); after every step the window polls
+its keys, and while paused it holds the runner there (so that pause and single steps work).  Drawing a frame costs several time steps at 512^2 pixels, so a frame
 is drawn only when the stepping since the last frame took at least as long as that frame did
 (drawing takes at most about half the wall time), and at most :data:`MAX_FPS` times a second.
 
@@ -40,7 +39,7 @@ from typing import Optional
 
 import numpy as np
 
-from tisph.run import passed
+from tisph.run import Observer, StopRun
 
 from ._errors import BadInput
 
@@ -81,8 +80,11 @@ def gui_help() -> str:
             ". The window closes when the run ends (see --hold)")
 
 
-class StoppedByUser(Exception):
+class StoppedByUser(StopRun):
     """The user quit the window (q, Esc or the window's close button)."""
+
+    def __init__(self):
+        super().__init__(STOPPED_BY_USER)
 
 
 def display_problem() -> Optional[str]:
@@ -158,19 +160,18 @@ class ColourLimits:
         return self.limits
 
 
-class LiveView:
+class LiveView(Observer):
     """The live window of one scene run (all of ``ctx.runs``); see the module docstring.
 
-    ``advance(t_target, max_steps, progress)`` stands in for the runner's stepping loop;
-    ``close(hold)`` ends the session (with ``hold`` the window stays until q).
+    An observer of the run's :class:`tisph.run.Runner`; ``close(hold)`` ends the session (with
+    ``hold`` the window stays until q).
     """
 
-    def __init__(self, ctx, args, *, advance, write_snapshot):
-        """``advance(ctx, run, t_target, max_steps, progress)`` and ``write_snapshot(ctx, run)``
-        are the runner's (the window steps and saves runs the way the runner does)."""
+    def __init__(self, ctx, args):
         self.ctx = ctx
-        self._advance = advance
-        self._write_snapshot = write_snapshot
+        self.runner = None
+        self._single = False  # the step just taken was one requested with n while paused
+        self._mark = None  # wall clock at the end of the last hook: what follows is stepping
         self.quiet = bool(getattr(args, "quiet", False))
         self.resolution = int(ctx.params["run.resolution"])
         name = ctx.scene.name
@@ -180,7 +181,7 @@ class LiveView:
         self.log_scale = False
         self.limits = ColourLimits()
         self.paused = False
-        self.finished = False  # the run has ended; the window is held open
+        self.ended = False  # the run has ended; the window is held open
         self.step_requests = 0
         self.recording = False
         self.record_frames = None
@@ -257,7 +258,7 @@ class LiveView:
         frame = side_by_side(panels, gap=4)
         status = [f"{label}   {self.rate:.3g} particle-steps/s",
                   "  ".join(text for on, text in ((self.paused, "PAUSED (space resumes, n steps)"),
-                                                  (self.finished, "FINISHED (q closes the window)"),
+                                                  (self.ended, "FINISHED (q closes the window)"),
                                                   (self.recording, "REC")) if on)]
         frame = np.concatenate([frame, self._status_strip(frame.shape[1], frame.shape[0], status)])
         self.last_draw_cost = time.perf_counter() - t0
@@ -359,7 +360,7 @@ class LiveView:
         return redraw
 
     def _quit(self) -> None:
-        self.say("window closed" if self.finished else f"{STOPPED_BY_USER} at {self._where()}")
+        self.say("window closed" if self.ended else f"{STOPPED_BY_USER} at {self._where()}")
         self._close_window()
         raise StoppedByUser()
 
@@ -367,10 +368,8 @@ class LiveView:
         if not self.ctx.params["run.snapshots"]:
             self.say("snapshots are off (run.snapshots = false)")
             return
-        for run in self.ctx.runs:
-            path = self._write_snapshot(self.ctx, run)
-            if path is not None:
-                self.say(f"snapshot {path} at {self._where()}")
+        for path in self.runner.write_snapshots():
+            self.say(f"snapshot {path} at {self._where()}")
 
     def _toggle_recording(self) -> None:
         from tisph.video import FrameSequence
@@ -381,31 +380,48 @@ class LiveView:
         self.say(f"recording {'on' if self.recording else 'off'} ({len(self.record_frames)} frames "
                  f"in {self.record_frames.directory})")
 
-    # -- stepping ---------------------------------------------------------------------------
-    def _step_all(self, t_target: float, max_steps: int, progress) -> None:
-        """One time step of every run that is short of t_target (lockstep for --compare)."""
-        t0 = time.perf_counter()
-        if self.running_since is None:
-            self.running_since = t0
-        for run in self.ctx.runs:
-            sim = run.sim
-            if passed(t_target, sim.time) or (max_steps and sim.stats.steps >= max_steps):
-                continue
-            cap = sim.stats.steps + 1
-            if max_steps:
-                cap = min(cap, max_steps)
-            time_before = sim.time
-            self._advance(self.ctx, run, t_target, cap, progress)
-            self.last_dt[run.formulation] = sim.time - time_before
-            self.particle_steps += sim.n
-        elapsed = time.perf_counter() - t0
+    # -- the runner's hooks -------------------------------------------------------------------
+    def started(self, runner) -> None:
+        self.runner = runner
+        self._open()
+        self.running_since = self._mark = time.perf_counter()
+        self._wait()
+
+    def stepped(self, runner) -> None:
+        now = time.perf_counter()
+        elapsed = now - self._mark
         self.live_steps += 1
         self.live_step_seconds += elapsed
-        now = time.perf_counter()
+        self.particle_steps += sum(run.sim.n for run in runner.runs)
+        for run in runner.runs:
+            self.last_dt[run.formulation] = run.last_dt
         mark_t, mark_steps = self._rate_mark
         if now - mark_t >= 1.0:
             self.rate = (self.particle_steps - mark_steps) / (now - mark_t)
             self._rate_mark = (now, self.particle_steps)
+        if self._single:
+            self._single = False
+            self.say(f"stepped to {self._where()}")
+            self.draw()
+        else:
+            if self._draw_due():
+                self.draw()
+            self.running_seconds += time.perf_counter() - now + elapsed
+        self._wait()
+        self._mark = time.perf_counter()
+
+    def _wait(self) -> None:
+        """Act on the keys; while paused, hold the runner until space or n."""
+        if self._handle_events():
+            self.draw()
+        while self.paused:
+            if self.step_requests:
+                self.step_requests -= 1
+                self._single = True
+                return
+            self._idle()
+            if self._handle_events():
+                self.draw()
 
     def _draw_due(self) -> bool:
         since = time.perf_counter() - self.last_draw_end
@@ -414,43 +430,12 @@ class LiveView:
 
     def _idle(self) -> None:
         """While paused: keep the window responsive, then wait for the next poll."""
-        if self.ctx.stop is not None:
-            self.ctx.stop.check()
+        if self.runner is not None and self.runner.signals is not None:
+            self.runner.signals.check()
         self._show(self.last_frame)
         self._rate_mark = (time.perf_counter(), self.particle_steps)
         self.rate = 0.0
         time.sleep(1.0 / IDLE_HZ)
-
-    def advance(self, t_target: float, max_steps: int, progress) -> bool:
-        """Step every run to ``t_target`` one step at a time, obeying the keys.
-
-        Returns False when max_steps stopped a run first (as the runner's _advance does);
-        raises StoppedByUser on q / Esc.
-        """
-        if self.gui is None:
-            self._open()
-        while True:
-            pending = [r for r in self.ctx.runs if not passed(t_target, r.sim.time)]
-            if not pending:
-                return True
-            if max_steps and all(r.sim.stats.steps >= max_steps for r in pending):
-                return False
-            if self._handle_events():
-                self.draw()
-            if self.paused and not self.step_requests:
-                self._idle()
-                continue
-            t_iter = time.perf_counter()
-            live = not self.paused  # a single step while paused is not live running
-            self._step_all(t_target, max_steps, progress)
-            if self.step_requests:
-                self.step_requests -= 1
-                self.say(f"stepped to {self._where()}")
-                self.draw()
-            elif self._draw_due():
-                self.draw()
-            if live:
-                self.running_seconds += time.perf_counter() - t_iter
 
     # -- the end --------------------------------------------------------------------------
     def _close_window(self) -> None:
@@ -480,7 +465,7 @@ class LiveView:
             return
         if hold:
             self.paused = False
-            self.finished = True
+            self.ended = True
             self.rate = 0.0
             self.say("finished: the window stays open until q")
             self.draw()

@@ -28,8 +28,6 @@ import tempfile
 from pathlib import Path
 from typing import Optional
 
-from tisph.run import passed
-
 from . import _cli
 
 
@@ -72,16 +70,15 @@ class SceneRun:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         if snapshot is not None:
-            self.ctx = _cli.RunContext(self.scene, params, out, [_cli.restore_run(self.scene, params, snapshot)])
-            self.ctx.time = self.time
-            self.ctx.output_index = _cli.last_output_index(params, self.time)
-            return
-        runs = _cli.new_runs(self.scene, params)
+            runs = [_cli.restore_run(self.scene, params, snapshot)]
+        else:
+            runs = _cli.new_runs(self.scene, params)
         self.ctx = _cli.RunContext(self.scene, params, out, runs)
-        for run in runs:
-            run.sim.initialise()
-        if self.scene.on_output:
-            self.scene.on_output(self.ctx)
+        # the command line's runner without its signal handling; its snapshot writer puts
+        # periodic snapshots (run.snapshot_dt) under out/snapshots as the command line does
+        self.runner = _cli.make_runner(self.ctx, watch_signals=False)
+        self.runner.start()
+        self.ctx.time, self.ctx.output_index = self.runner.time, self.runner.output_index
 
     # -- stepping ---------------------------------------------------------------------------
     @property
@@ -97,29 +94,8 @@ class SceneRun:
         as the command line does (0.15 is 6 x 0.025 = 0.15000000000000002 there)."""
         if not math.isfinite(t) or t < self.time:
             raise ValueError(f"advance to t = {t!r}: must be finite and >= the current time {self.time:g}")
-        progress = _cli.Progress("", 0.0, math.inf, quiet=True)
-        for t_next, k in self._stops(t):
-            for run in self.ctx.runs:
-                if not _cli._advance(self.ctx, run, t_next, max_steps, progress):
-                    return False
-            if k is not None:
-                self.ctx.time = t_next
-                self.ctx.output_index = k
-                if self.scene.on_output:
-                    self.scene.on_output(self.ctx)
-        return True
-
-    def _stops(self, t: float):
-        """The command line's stops in (now, t] (output times, with their index, and periodic
-        snapshot times, which cap the step there too), then t itself when it is none of them."""
-        last = self.time
-        for t_stop, k, _ in _cli.output_schedule(self.params, last):
-            if not passed(t_stop, t):  # beyond t
-                break
-            yield t_stop, k
-            last = t_stop
-        if not passed(t, last):
-            yield t, None
+        self.runner.max_steps = int(max_steps)
+        return self.runner.advance(t)
 
     # -- results ------------------------------------------------------------------------------
     @property
@@ -163,14 +139,17 @@ class SceneRun:
     def write_snapshot(self, path, formulation: Optional[str] = None) -> Path:
         """A snapshot of one formulation's run (SWIFT layout), a restart file for
         :func:`tisph.restart` and ``--restart`` alike."""
-        from tisph import io
-
         sim = self._sim(formulation)
         run = next(r for r in self.ctx.runs if r.sim is sim)
-        runner = {"scene": self.scene.name, "formulation": run.formulation, "snapshot_index": run.snapshot_index,
-                  "stalled": run.stalled, "series": run.series}
-        return io.write_simulation_snapshot(Path(path), sim, parameters=self.params.flat_colon(),
-                                            code={"Scene": self.scene.name}, runner=runner)
+        writer = self.runner.snapshots or _cli.SnapshotWriter(
+            self.ctx.out, parameters=self.params.flat_colon(), code={"Scene": self.scene.name},
+            meta={"scene": self.scene.name})
+        index = run.snapshot_index
+        written = writer.write(run, path=path)
+        run.snapshot_index = index  # a snapshot taken from a script does not renumber the run's own
+        if written is None:
+            raise OSError(f"could not write snapshot {path}")
+        return written
 
     def close(self) -> None:
         """Give the engines back (done on garbage collection anyway) and remove the scratch directory."""

@@ -23,10 +23,14 @@ a window around it, volume-weighted L1 as in the sod scene):
   rarefactions leave near-vacuum (p* = 0.0019) between them; L1 of rho over [0.65, 1.35].
 * ``gamma1.01``: Sod's tube with gamma = 1.01, t = 0.2; L1 of rho over [0.5, 1.5].
 * ``cfl0.8``: Sod's tube (gamma 1.4) with the time-step factors cfl = acc_cfl = 0.8.
+* ``contact4``, ``kh_sharp``: scenes of ``tisph.apps`` (the 1:4 contact; KH with step interfaces,
+  n = 32, t = 1.5) with their own numerics and errors: a :class:`Case` names a scene and its
+  ``--set`` overrides, so any scene can join the suite.
 
 A run stops cleanly where the engine says it must (tisph.integrator.InstabilityError,
 tisph.neighbours.GridError), when its time step collapses so far that finishing would take more
-than the step limit (checked over 100 steps, as apps/_cli.py does), or at the wall-clock limit;
+than the step limit (checked over 100 steps), or at the wall-clock limit: every case runs through
+the scenes' run loop, :class:`tisph.run.Runner`;
 any other exception is recorded as "crashed" with its message.  A failure is a finding: the suite
 records it and goes on.  Each row reports the result, the time reached, steps, the smallest dt,
 momentum and energy drift (Simulation.conservation), guard activations (kick_limit, u_floor,
@@ -36,6 +40,7 @@ Writes DIR/stability.md and DIR/stability.csv; ``--quick`` runs tiny resolutions
 from __future__ import annotations
 
 import argparse
+import importlib
 import csv
 import logging
 import math
@@ -58,7 +63,6 @@ from . import _variants as variants
 log = logging.getLogger(__name__)
 
 ETA = 1.2
-STALL_STEPS = 100
 
 
 @dataclass
@@ -74,9 +78,15 @@ class Setup:
 
 @dataclass(frozen=True)
 class Case:
+    """A case built here (``build(quick) -> Setup``), or a scene of tisph.apps run with the
+    ``--set`` overrides ``sets`` (and ``quick_sets`` under --quick): any scene can join."""
+
     name: str
     description: str
-    build: Callable  # build(quick: bool) -> Setup
+    build: Optional[Callable] = None
+    scene: str = ""
+    sets: tuple = ()
+    quick_sets: tuple = ()
 
 
 # -- error figures ---------------------------------------------------------------------------
@@ -209,6 +219,10 @@ CASES = (
     Case("gamma1.01", "Sod shock tube with gamma = 1.01", lambda quick: sod_setup(quick, 1.01)),
     Case("cfl0.8", "Sod shock tube at cfl = acc_cfl = 0.8",
          lambda quick: sod_setup(quick, 1.4, cfl=0.8, acc_cfl=0.8)),
+    Case("contact4", "the contact scene: 1:4 density jump, n = 400, t = 1", scene="contact",
+         quick_sets=("run.n=64", "run.t_end=0.2")),
+    Case("kh_sharp", "the KH scene with step interfaces, n = 32, t = 1.5", scene="kh",
+         sets=("kh.variant=sharp", "run.n=32", "run.t_end=1.5"), quick_sets=("run.n=10",)),
 )
 
 
@@ -243,61 +257,100 @@ def _finite_state(sim) -> bool:
     return all(np.all(np.isfinite(v)) for v in a.values())
 
 
+def _engine_run(case: Case, formulation: str, quick: bool, limits: dict, out: "CaseResult"):
+    """(runner, evaluate) of a case built here: its Setup on the suite's cubic kernel, eta 1.2."""
+    from tisph.run import Run, Runner
+    from tisph.simulation import SimConfig, Simulation
+
+    setup = case.build(quick)
+    out.resolution, out.n_particles, out.t_end = setup.resolution, setup.state.n, setup.t_end
+    config = dict(setup.config, **variants.config_overrides(formulation))
+    sim = Simulation(setup.state, SimConfig(formulation=variants.base(formulation), kernel="cubic", eta=ETA, **config))
+    runner = Runner([Run(formulation, sim)], t_end=setup.t_end, output_dt=setup.t_end, watch_signals=False, **limits)
+    return runner, (lambda: setup.error(sim) if setup.error is not None else {})
+
+
+def _scene_run(case: Case, formulation: str, quick: bool, limits: dict, out: "CaseResult", scratch: Path):
+    """(runner, evaluate) of a case that is a scene of tisph.apps with parameter overrides: the
+    scene's own numerics, initial state, diagnostics and errors, through the command line's runner."""
+    from . import _cli
+
+    scene = importlib.import_module(f"tisph.apps.{case.scene}").SCENE
+    params = scene.parameters()
+    for text in case.sets + (case.quick_sets if quick else ()):
+        params.assign(text)
+    params.set("sph.formulation", variants.base(formulation), source="stability")
+    for key, value in variants.overrides(formulation).items():
+        params.set(key, value, source="stability")
+    params.set("run.frames", False, source="stability")
+    params.set("run.snapshots", False, source="stability")
+    _cli.validate_common(scene, params)
+    if scene.validate:
+        scene.validate(params)
+    runs = _cli.new_runs(scene, params)
+    out.resolution, out.n_particles, out.t_end = f"n = {params['run.n']}", runs[0].sim.n, params["run.t_end"]
+    ctx = _cli.RunContext(scene, params, scratch, runs)
+    runner = _cli.make_runner(ctx, watch_signals=False)
+    for key, value in limits.items():
+        setattr(runner, key, value)
+    runner.deadline = runner.wall_start + runner.max_wall_seconds
+    return runner, (lambda: scene.evaluate(runs[0], params))
+
+
 def run_case(case: Case, formulation: str, quick: bool, wall_limit: float, step_limit: int) -> CaseResult:
     """Run one case for one formulation; every way it can end is a row, never an exception."""
+    import tempfile
+
     from tisph.integrator import InstabilityError
     from tisph.neighbours import GridError
-    from tisph.simulation import SimConfig, Simulation
 
     out = CaseResult(case.name, formulation)
     t0 = time.perf_counter()
-    sim = setup = None
-    try:
-        setup = case.build(quick)
-        out.resolution, out.n_particles, out.t_end = setup.resolution, setup.state.n, setup.t_end
-        config = dict(setup.config, **variants.config_overrides(formulation))
-        sim = Simulation(setup.state, SimConfig(formulation=variants.base(formulation), kernel="cubic", eta=ETA,
-                                                **config))
-        sim.initialise()
-        stalled = 0
-        while sim.time < setup.t_end * (1 - 1e-12):
-            if time.perf_counter() - t0 > wall_limit:
-                out.result = f"stopped: wall-clock limit {wall_limit:g} s at t = {sim.time:.4g}"
-                break
-            if sim.stats.steps >= step_limit:
-                out.result = f"stopped: step limit {step_limit} at t = {sim.time:.4g}"
-                break
-            dt = sim.timestep()
-            stalled = stalled + 1 if (setup.t_end - sim.time) > step_limit * dt else 0
-            if stalled >= STALL_STEPS:
-                out.result = (f"stopped: time step collapsed at step {sim.stats.steps}, t = {sim.time:.4g}: "
-                              f"dt = {dt:.3e} would need {(setup.t_end - sim.time) / dt:.1e} more steps")
-                break
-            sim.step(min(dt, setup.t_end - sim.time))
-    except (InstabilityError, GridError) as exc:
-        out.result = f"stopped: {exc}"
-    except Exception as exc:  # noqa: BLE001 - an unexpected failure is a finding, recorded with its message
-        log.debug("case %s (%s) crashed:\n%s", case.name, formulation, traceback.format_exc())
-        out.result = f"crashed: {type(exc).__name__}: {exc}"
-    out.wall_seconds = time.perf_counter() - t0
-    if sim is not None:
-        out.t_reached = sim.time
-        out.steps = sim.stats.steps
-        out.min_dt = sim.stats.min_dt if sim.stats.steps else math.nan
-        out.guards = dict(sim.stats.guards)
-        out.h_unconverged_steps = sim.stats.h_unconverged_steps
-        out.passes_per_step = sim.stats.density_passes / (sim.stats.steps + 1)
+    limits = dict(max_steps=step_limit, max_wall_seconds=wall_limit, max_projected_steps=step_limit, wall_start=t0)
+    sim = None
+    evaluate = None
+    with tempfile.TemporaryDirectory(prefix="tisph-stability-") as scratch:
         try:
-            if sim.initial_totals is not None:
-                cons = sim.conservation()
-                out.momentum_drift, out.energy_drift = cons["momentum"], cons["energy"]
-            if out.finished and not _finite_state(sim):
-                out.result = "stopped: non-finite state at the end"
-            if out.finished and setup.error is not None:
-                out.errors = setup.error(sim)
-        except Exception as exc:  # noqa: BLE001 - a broken state may not be evaluable
-            out.errors = {}
-            log.warning("case %s (%s): could not evaluate: %s", case.name, formulation, exc)
+            if case.scene:
+                runner, evaluate = _scene_run(case, formulation, quick, limits, out, Path(scratch))
+            else:
+                runner, evaluate = _engine_run(case, formulation, quick, limits, out)
+            sim = runner.runs[0].sim
+            outcome = runner.run()
+            if outcome == "interrupted":
+                raise KeyboardInterrupt
+            if outcome == "unstable":
+                out.result = f"stopped: {runner.error}"
+            elif outcome == "limit":
+                out.result = (f"stopped: step limit {step_limit} at t = {sim.time:.4g}" if sim.stats.steps >= step_limit
+                              else f"stopped: wall-clock limit {wall_limit:g} s at t = {sim.time:.4g}")
+        except (InstabilityError, GridError) as exc:  # the initial passes
+            out.result = f"stopped: {exc}"
+        except KeyboardInterrupt:
+            raise
+        except Exception as exc:  # noqa: BLE001 - an unexpected failure is a finding, recorded with its message
+            log.debug("case %s (%s) crashed:\n%s", case.name, formulation, traceback.format_exc())
+            out.result = f"crashed: {type(exc).__name__}: {exc}"
+        out.wall_seconds = time.perf_counter() - t0
+        if sim is not None:
+            out.t_reached = sim.time
+            out.steps = sim.stats.steps
+            out.min_dt = sim.stats.min_dt if sim.stats.steps else math.nan
+            out.guards = dict(sim.stats.guards)
+            out.h_unconverged_steps = sim.stats.h_unconverged_steps
+            out.passes_per_step = sim.stats.density_passes / (sim.stats.steps + 1)
+            try:
+                if sim.initial_totals is not None:
+                    cons = sim.conservation()
+                    out.momentum_drift, out.energy_drift = cons["momentum"], cons["energy"]
+                if out.finished and not _finite_state(sim):
+                    out.result = "stopped: non-finite state at the end"
+                if out.finished:
+                    out.errors = evaluate()
+            except Exception as exc:  # noqa: BLE001 - a broken state may not be evaluable
+                out.errors = {}
+                log.warning("case %s (%s): could not evaluate: %s", case.name, formulation, exc)
+            sim.close()
     return out
 
 

@@ -180,19 +180,31 @@ def test_a_wall_clock_limit_stops_the_run_at_a_step_boundary_with_a_final_snapsh
     assert io.load(snapshots[-1]).state.time == summary["t_end"]
 
 
-def test_progress_eta_leaves_out_the_first_step_and_reports_the_last_dt(monkeypatch, capsys):
-    from tisph.apps import _cli
+def test_progress_eta_leaves_out_the_first_step_and_reports_the_last_dt(monkeypatch):
+    import io as text_io
+    from types import SimpleNamespace
+
+    from tisph.apps import _progress
 
     clock = iter([0.0, 10.0, 11.0, 12.0])  # start; step 1 ends after 10 s of compilation
-    monkeypatch.setattr(_cli.time, "perf_counter", lambda: next(clock))
-    progress = _cli.Progress("kh", 1.0, 0.0, quiet=False)
-    progress.update(0.01, 1, 0.01)
-    progress.update(0.51, 51, 0.01)  # 0.5 time units per second since step 1
-    progress.update(1.0, 100, 0.0, force=True)
-    first, middle, last = capsys.readouterr().out.splitlines()
-    assert "ETA      ?" in first
-    assert "ETA    1.0 s" in middle  # 0.49 left at 0.5 per second (the whole run's rate: 10.6 s)
-    assert "dt 1.000e-02  ETA    0.0 s" in last
+    monkeypatch.setattr(_progress.time, "perf_counter", lambda: next(clock))
+    stream = text_io.StringIO()  # not a terminal: plain lines
+    progress = _progress.ProgressObserver("kh", 1.0, 0.0, stream=stream)
+    sim = SimpleNamespace(time=0.0, n=1000, stats=SimpleNamespace(steps=0))
+    run = SimpleNamespace(sim=sim, last_dt=0.0, restart_steps=0)
+    runner = SimpleNamespace(runs=[run], time=0.0)
+    progress.started(runner)
+    for t, steps, dt in ((0.01, 1, 0.01), (0.51, 51, 0.01)):
+        sim.time, sim.stats.steps, run.last_dt = t, steps, dt
+        progress.stepped(runner)
+    sim.time, sim.stats.steps, run.last_dt = 1.0, 100, 0.0049  # the last step, shortened to t_end
+    progress.finished(runner)
+    first, middle, last = stream.getvalue().splitlines()
+    assert "ETA ?" in first and "? particle-steps/s" in first
+    # 0.49 left at 0.5 per second since step 1 (the whole run's rate would say 10.6 s); 50 steps
+    # of 1000 particles in 1 s
+    assert "ETA 1.0 s" in middle and "5e+04 particle-steps/s" in middle
+    assert "dt 4.900e-03" in last and "ETA 0.0 s" in last  # the last real dt, never dt 0
 
 
 def test_a_run_repeats_from_its_own_config_file_bit_for_bit_and_the_file_says_where_values_came_from(tmp_path):

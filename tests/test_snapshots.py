@@ -14,10 +14,10 @@ import pytest
 import tisph
 from tisph import io
 from tisph.apps import sod
-from tisph.apps._cli import EXIT_BAD_INPUT, EXIT_INTERRUPTED, last_output_index, main, output_schedule
+from tisph.apps._cli import EXIT_BAD_INPUT, EXIT_INTERRUPTED, main
+from tisph.run import last_output_index, output_schedule
 from tisph.ics.lattice import cubic_lattice
 from tisph.ics.square import square_initial_state
-from tisph.params import Parameters
 from tisph.simulation import SimConfig, Simulation
 from tisph.state import ParticleState, support_radius
 
@@ -108,15 +108,14 @@ def test_swiftsimio_loads_2d_and_3d_run_snapshots(run2d, tmp_path):
 
 
 def test_stop_times_are_products_and_resume_mid_interval():
-    params = Parameters({"run.t_end": 1.0, "run.output_dt": 0.1, "run.snapshot_dt": 0.25, "run.snapshots": True})
-    events = list(output_schedule(params))
+    events = list(output_schedule(1.0, 0.1, 0.25))
     assert [t for t, _, _ in events] == sorted([k * 0.1 for k in range(1, 11)] + [0.25, 0.75])
     assert [(k, s) for t, k, s in events if t == 0.5] == [(5, True)]  # output 5 and snapshot 2 coincide
     assert events[-1] == (1.0, 10, False)  # the end snapshot is written after the last step
-    resumed = list(output_schedule(params, 0.5123))
+    resumed = list(output_schedule(1.0, 0.1, 0.25, 0.5123))
     assert resumed == events[events.index((0.6000000000000001, 6, False)):]
-    assert last_output_index(params, 0.5123) == 5 and last_output_index(params, 0.0) == 0
-    assert list(output_schedule(params, 1.0)) == []
+    assert last_output_index(1.0, 0.1, 0.5123) == 5 and last_output_index(1.0, 0.1, 0.0) == 0
+    assert list(output_schedule(1.0, 0.1, 0.25, 1.0)) == []
 
 
 def run_main(argv, capsys):

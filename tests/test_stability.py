@@ -52,7 +52,7 @@ def test_the_energy_form_fires_no_guard_on_the_contacts(energy_results):
     converged (at the default resolutions too: docs/energy-form.md)."""
     _, results = energy_results
     contacts = [r for r in results if r.case.startswith("contact")]
-    assert [r.case for r in contacts] == ["contact100", "contact1000"]
+    assert [r.case for r in contacts] == ["contact100", "contact1000", "contact4"]
     for r in contacts:
         assert r.finished, r.result
         assert not any(r.guards.values()), r.guards
@@ -87,3 +87,22 @@ def test_wall_clock_limit_stops_a_run_cleanly():
 def test_bad_arguments_are_rejected(capsys):
     assert stability.main(["--quick", "--cases", "nope"]) == 2
     assert "unknown case 'nope'" in capsys.readouterr().err
+
+
+def test_a_scene_case_is_the_scene_run_of_the_command_line(energy_results, tmp_path):
+    """contact4 is the contact scene with its --set overrides, through the same runner: the
+    same errors as ``python -m tisph.apps.contact`` with those options, to the last bit."""
+    import json
+
+    from tisph.apps import _cli, contact
+
+    _, results = energy_results
+    suite = next(r for r in results if r.case == "contact4")
+    case = next(c for c in stability.CASES if c.name == "contact4")
+    argv = ["--formulation", "energy", "--no-frames", "--quiet", "--out", str(tmp_path)]
+    for text in case.quick_sets:
+        argv += ["--set", text]
+    assert _cli.main(contact.SCENE, argv) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert suite.errors == summary["errors"] and suite.steps == summary["steps"]
+    assert suite.errors["max_dP"] > 0.0

@@ -119,12 +119,12 @@ class _Parser(argparse.ArgumentParser):
         raise BadInput(message)
 
 
-def build_parser(scene: Scene) -> argparse.ArgumentParser:
+def build_parser(scene: Scene, prog: Optional[str] = None) -> argparse.ArgumentParser:
     params = scene.parameters()
     listing = "\n".join(f"  {k} = {plain(v)}" + (f"\n      {params.describe(k)}" if params.describe(k) else "")
                         for k, v in params.items())
     parser = _Parser(
-        prog=f"python -m tisph.apps.{scene.name}", description=scene.description,
+        prog=prog or f"python -m tisph.apps.{scene.name}", description=scene.description,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="parameters for --set (with defaults):\n" + listing)
     parser.add_argument("--formulation", metavar="{" + ",".join(sorted(FORMULATIONS)) + "}",
@@ -151,7 +151,9 @@ def build_parser(scene: Scene) -> argparse.ArgumentParser:
                         help="take the parameters of a config.toml a run wrote (--set and the options above apply on top)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override any parameter listed below (repeatable)")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines; warnings and errors only")
+    parser.add_argument("--verbose", action="store_true", help="log what the engine does (compilation, smoothing-length "
+                                                               "iterations, snapshots) at INFO level")
     parser.add_argument("--dry-run", action="store_true",
                         help="print the particle count, memory and a rough run time, and write nothing")
     from ._gui import gui_help
@@ -164,9 +166,9 @@ def build_parser(scene: Scene) -> argparse.ArgumentParser:
     return parser
 
 
-def parse(scene: Scene, argv) -> tuple:
+def parse(scene: Scene, argv, prog: Optional[str] = None) -> tuple:
     """Parse and validate; returns (params, args).  Raises BadInput with a one-line message."""
-    parser = build_parser(scene)
+    parser = build_parser(scene, prog)
     args = parser.parse_args(argv)
     params = scene.parameters()
     args.restart_snapshot = None
@@ -584,12 +586,15 @@ def execute(scene: Scene, params: Parameters, args) -> int:
         runner.release_signals()  # the previous signal handlers, whatever happened
 
 
-def main(scene: Scene, argv=None) -> int:
-    """Entry point of ``python -m tisph.apps.<scene>``: returns the exit status."""
+def main(scene: Scene, argv=None, prog: Optional[str] = None) -> int:
+    """Entry point of ``python -m tisph.apps.<scene>`` (and ``tisph <scene>``): returns the exit status."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     argv = sys.argv[1:] if argv is None else argv
     try:
-        params, args = parse(scene, argv)
+        params, args = parse(scene, argv, prog)
+        if args.verbose and args.quiet:
+            raise BadInput("--verbose and --quiet exclude each other")
+        logging.getLogger("tisph").setLevel(logging.INFO if args.verbose else logging.WARNING)
         return execute(scene, params, args)
     except BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)

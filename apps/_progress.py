@@ -51,7 +51,8 @@ class ProgressObserver(Observer):
         rate, eta = self.rate_and_eta(now, t, particle_steps)
         rate_text = f"{rate:.3g} particle-steps/s" if math.isfinite(rate) else "? particle-steps/s"
         eta_text = f"ETA {eta:.1f} s" if math.isfinite(eta) else "ETA ?"
-        return (f"{self.label}: t = {t:.4f} / {self.t_end:g}  step {step}  dt {dt:.3e}  {rate_text}  "
+        dt_text = f"  dt {dt:.3e}" if dt > 0 else ""
+        return (f"{self.label}: t = {t:.4f} / {self.t_end:g}  step {step}{dt_text}  {rate_text}  "
                 f"{eta_text}  ({now - self.start:.1f} s)")
 
     # -- hooks --------------------------------------------------------------------------------
@@ -59,13 +60,14 @@ class ProgressObserver(Observer):
         if self.quiet or not self.stream.isatty():
             return
         from rich.console import Console
+        from rich.markup import escape
         from rich.progress import BarColumn, Progress, TextColumn
 
         self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
                             TextColumn("t {task.completed:.4f}/{task.total:g}  {task.fields[detail]}"),
                             console=Console(file=self.stream), transient=False, auto_refresh=False)
         self.bar.start()
-        self.task = self.bar.add_task(self.label, total=self.t_end, completed=runner.time, detail="compiling")
+        self.task = self.bar.add_task(escape(self.label), total=self.t_end, completed=runner.time, detail="compiling")
 
     def stepped(self, runner) -> None:
         now = time.perf_counter()
@@ -82,7 +84,7 @@ class ProgressObserver(Observer):
                 if math.isfinite(rate):
                     detail += f"  {rate:.3g} particle-steps/s"
                 if math.isfinite(eta):
-                    detail += f"  ETA {eta:.0f} s"
+                    detail += f"  ETA {eta:.1f} s"
                 self.bar.update(self.task, completed=t, detail=detail)
                 self.bar.refresh()
         elif now - self.last_line >= self.interval:

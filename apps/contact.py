@@ -77,7 +77,7 @@ def validate(params):
 
 SCENE = Scene(
     name="contact",
-    description="Contact discontinuity at uniform pressure (the seed's test), periodic 1D box [0, 2).",
+    description="Contact discontinuity at uniform pressure, density ratio 4 (Makino 2010), periodic 1D box [0, 2).",
     dim=lambda params: 1,
     defaults={
         "run.n": 400, "run.t_end": 1.0, "run.output_dt": 1.0,

@@ -310,7 +310,7 @@ def acquire(key: EngineKey, n: int, capacity: int = 0) -> Engine:
         _engines.setdefault(key, []).append(engine)
         stats.built += 1
         stats.build_seconds += time.perf_counter() - t0
-        log.debug("engine %d built for %s, capacity %d", stats.built, key, engine.capacity)
+        log.info("engine %d built (its kernels compile on first use) for %s, capacity %d", stats.built, key, engine.capacity)
     else:
         stats.reused += 1
     engine.in_use = True

@@ -111,6 +111,7 @@ class SnapshotWriter:
             log.error("could not write snapshot %s: %s", path, exc)
             return None
         run.snapshot_seconds += time.perf_counter() - t0
+        log.info("snapshot %s (t = %.6g, step %d)", path, run.sim.time, run.sim.stats.steps)
         run.snapshots.append(str(path))
         run.snapshot_index += 1
         return path

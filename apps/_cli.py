@@ -85,7 +85,8 @@ class Scene:
 
     ``build(params) -> ParticleState``; ``evaluate(run, params) -> dict`` of named errors;
     ``on_output(ctx)`` is called at t = 0 and at every output time (diagnostics, frames);
-    ``finish(ctx)`` after the last step (plots).  ``defaults`` holds the scene's own
+    ``finish(ctx)`` after the last step (plots); ``prepare(state, params, config)``, where given,
+    makes each formulation's own initial state from the built one (a relaxed start).  ``defaults`` holds the scene's own
     "scene.key" parameters and any overrides of the sph.* / run.* defaults.
     """
 
@@ -100,6 +101,7 @@ class Scene:
     finish: Optional[Callable] = None
     has_frames: bool = False
     add_arguments: Optional[Callable] = None
+    prepare: Optional[Callable] = None  # prepare(state, params, config) -> the state one formulation starts from
     apply_arguments: Optional[Callable] = None
     gamma_key: str = ""
 
@@ -459,7 +461,12 @@ def new_runs(scene: Scene, params: Parameters) -> list:
     from tisph.simulation import Simulation
 
     state = scene.build(params)
-    return [Run(f, Simulation(state.copy(), sim_config(scene, params, f))) for f in run_formulations(params)]
+    runs = []
+    for formulation in run_formulations(params):
+        config = sim_config(scene, params, formulation)
+        start = scene.prepare(state, params, config) if scene.prepare else state.copy()
+        runs.append(Run(formulation, Simulation(start, config)))
+    return runs
 
 
 def check_size(scene: Scene, params: Parameters, runs: int, dry_run: bool) -> bool:

@@ -5,6 +5,10 @@ default) in [0, 1) and 1 in [1, 2); gamma 5/3; t = 1.  The exact solution is the
 so the errors are max_i |P_i / P0 - 1| (P from the formulation's own equation of state:
 (gamma-1) rho u for standard SPH, (gamma-1) q for the energy form) and max_i |v_i| / c_i.
 
+``--set contact.start=relaxed`` starts each formulation from the state relaxed to its own
+uniform-pressure equilibrium (:mod:`tisph.ics.relax`, ``contact.relax_cycles`` cycles) instead
+of the sharp step; docs/energy-form.md compares the two.
+
 ``--set contact.constant_h=true`` repeats the seed's constant-h experiment: every particle gets
 the low-density side's support radius (times ``contact.h_factor``), held fixed.
 """
@@ -22,6 +26,9 @@ from ._cli import Scene, main
 from ._tube import particle_fields, write_profile_plot
 
 
+STARTS = ("sharp", "relaxed")
+
+
 def build(params):
     ratio = params["contact.density_ratio"]
     p0 = params["contact.pressure"]
@@ -33,6 +40,15 @@ def build(params):
         # low-density one times h_factor), held fixed in time
         state.h[:] = state.h.max() * params["contact.h_factor"]
     return state
+
+
+def prepare(state, params, config):
+    """Each formulation's start: the sharp state, or (contact.start = relaxed) its relaxed copy."""
+    if params["contact.start"] == "sharp":
+        return state.copy()
+    from tisph.ics.relax import relax_to_uniform_pressure
+
+    return relax_to_uniform_pressure(state, config, params["contact.pressure"], cycles=params["contact.relax_cycles"])
 
 
 def contact_errors(P, v, u, gamma, p0) -> dict:
@@ -67,6 +83,10 @@ def finish(ctx):
 def validate(params):
     if params["contact.constant_h"]:
         params.set("sph.fixed_h", True, source="contact.constant_h")
+    if params["contact.start"] not in STARTS:
+        raise ValueError(f"unknown contact.start {params['contact.start']!r} (choose from {', '.join(STARTS)})")
+    if params["contact.start"] == "relaxed" and params["contact.constant_h"]:
+        raise ValueError("contact.start = relaxed and contact.constant_h exclude each other")
     if not params["contact.h_factor"] > 0:
         raise ValueError(f"contact.h_factor must be > 0, got {params['contact.h_factor']}")
     if not params["contact.density_ratio"] > 0:
@@ -83,8 +103,10 @@ SCENE = Scene(
         "run.n": 400, "run.t_end": 1.0, "run.output_dt": 1.0,
         "contact.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'), "contact.density_ratio": Param(4.0, 'density of the dense side over the light side'), "contact.pressure": Param(1.0, 'the uniform pressure of both sides'),
         "contact.constant_h": Param(False, "one H for every particle, held fixed (the seed's constant-h experiment)"), "contact.h_factor": Param(1.0, "with constant_h: H = the light side's support radius times this, > 0"),
+        "contact.start": Param("sharp", "initial state: sharp (the step) or relaxed (each formulation's own uniform-pressure equilibrium)"),
+        "contact.relax_cycles": Param(600, "with start = relaxed: relaxation cycles of 4 steps each", at_least=1),
     },
-    build=build, evaluate=evaluate, validate=validate, finish=finish, gamma_key="contact.gamma",
+    build=build, evaluate=evaluate, validate=validate, finish=finish, prepare=prepare, gamma_key="contact.gamma",
 )
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ to win, in one table (docs/energy-form.md).
 Columns, each from a scene run's summary.json or a stability-suite row:
 
 * contacts 1:4, 1:10 (n = 400) and 1:100 (n = 1600, 16 light particles per unit length): max
-  |P/P0 - 1| at t = 0 and t = 1 (the ``contact`` scene, sharp start);
+  |P/P0 - 1| at t = 0 and t = 1 (the ``contact`` scene, sharp start), and at t = 1 from the
+  start relaxed to each formulation's own uniform-pressure equilibrium (``contact.start=relaxed``);
 * Sod L1(rho) at the ``sod`` scene's defaults;
 * the Sedov-Taylor blast and Toro's test 3 of the stability suite: L1(rho), or why it stopped;
 * the square test's rho_l1 at the ``square`` scene's defaults;
@@ -108,6 +109,10 @@ def _columns() -> list:
         for t in (0.0, 1.0):
             args, quick = _contact(ratio, n, 10 * ratio if ratio > 4 else 50, t)
             cols.append(Column(f"contact 1:{ratio} t={t:g}", "contact", args, quick, _error("max_dP")))
+        args, quick = _contact(ratio, n, 10 * ratio if ratio > 4 else 50, 1.0)
+        relaxed = ("--set", "contact.start=relaxed")
+        cols.append(Column(f"contact 1:{ratio} relaxed t=1", "contact", args + relaxed,
+                           quick + relaxed + ("--set", "contact.relax_cycles=20"), _error("max_dP")))
     cols.append(Column("sod L1(rho)", "sod", (), ("--n", "50", "--t-end", "0.02"), _error("L1_rho")))
     cols.append(Column("sedov L1(rho)", "stability", ("sedov",), ("sedov",), _stability("sedov")))
     cols.append(Column("toro3 L1(rho)", "stability", ("strong_tube",), ("strong_tube",), _stability("strong_tube")))
@@ -166,6 +171,16 @@ def _run(module: str, argv: list, run_dir: Path, in_process: bool) -> None:
         subprocess.run([sys.executable, "-m", module] + argv, stdout=fh, stderr=subprocess.STDOUT, check=False)
 
 
+def _failure(run_dir: Path):
+    """The one-line error a run that wrote no result ended with ("failed: ..."), if any."""
+    try:
+        lines = (run_dir / "log.txt").read_text().splitlines()
+    except OSError:
+        return None
+    errors = [line for line in lines if line.startswith("error: ")]
+    return "failed: " + _short(errors[-1][len("error: "):]) if errors else None
+
+
 def _finished(run_dir: Path) -> bool:
     """Whether a run left its result (a summary.json with a status, or the suite's CSV)."""
     if (run_dir / "stability.csv").exists():
@@ -203,7 +218,7 @@ def build_table(formulations: list, out: Path, quick: bool, jobs: int, in_proces
             try:
                 row[col.name] = col.read(run_dir_of(out, f, col, quick), variants.base(f))
             except (OSError, KeyError, ValueError, TypeError, StopIteration) as exc:
-                row[col.name] = f"no result ({type(exc).__name__})"
+                row[col.name] = _failure(run_dir_of(out, f, col, quick)) or f"no result ({type(exc).__name__})"
         rows.append(row)
     return rows
 

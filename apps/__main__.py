@@ -13,7 +13,7 @@ from tisph import __version__
 #: The scenes, in the order ``tisph --help`` lists them (each module declares its SCENE).
 SCENES = ("kh", "blob", "square", "contact", "sod")
 #: The tools (each module has ``main(argv)``).
-TOOLS = ("render", "report", "stability", "formulation_table")
+TOOLS = ("render", "report", "stability", "formulation_table", "results_page")
 
 
 def _summary(name: str) -> str:
@@ -21,7 +21,8 @@ def _summary(name: str) -> str:
     scene = getattr(module, "SCENE", None)
     if scene is not None:
         return scene.description.split(".  ")[0].rstrip(".")  # its first sentence
-    return (module.__doc__ or "").strip().splitlines()[0].split(": ``")[0].rstrip(".:")
+    first = " ".join((module.__doc__ or "").strip().split("\n\n")[0].split())
+    return first.split(": ``")[0].rstrip(".:")
 
 
 def usage() -> str:

@@ -30,7 +30,7 @@ from tisph import __version__
 from tisph.formulations import FORMULATIONS
 from tisph.kernels import KERNEL_NAMES
 from tisph.params import Param, Parameters, plain
-from tisph.run import Observer, Run, Runner, SnapshotWriter, last_output_index
+from tisph.run import Run, Runner, SnapshotWriter, last_output_index
 
 from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput  # noqa: F401 (re-exported)
 
@@ -84,7 +84,9 @@ class Scene:
     """What a scene module declares; the runner does the rest.
 
     ``build(params) -> ParticleState``; ``evaluate(run, params) -> dict`` of named errors;
-    ``on_output(ctx)`` is called at t = 0 and at every output time (diagnostics, frames);
+    ``diagnostics`` and ``frames`` declare what is recorded and drawn at every output time
+    (apps/_outputs.py writes them); ``on_output(ctx)``, where given, is called after them at t = 0
+    and at every output time for anything else;
     ``finish(ctx)`` after the last step (plots); ``prepare(state, params, config)``, where given,
     makes each formulation's own initial state from the built one (a relaxed start).  ``defaults`` holds the scene's own
     "scene.key" parameters and any overrides of the sph.* / run.* defaults.
@@ -99,11 +101,16 @@ class Scene:
     validate: Optional[Callable] = None
     on_output: Optional[Callable] = None
     finish: Optional[Callable] = None
-    has_frames: bool = False
+    diagnostics: tuple = ()  # apps/_outputs.Diagnostic: figures recorded at every output time
+    frames: Optional[object] = None  # apps/_outputs.Frames: what the frames show (None: no frames)
     add_arguments: Optional[Callable] = None
     prepare: Optional[Callable] = None  # prepare(state, params, config) -> the state one formulation starts from
     apply_arguments: Optional[Callable] = None
     gamma_key: str = ""
+
+    @property
+    def has_frames(self) -> bool:
+        return self.frames is not None
 
     def parameters(self) -> Parameters:
         merged = dict(SPH_PARAMETERS)
@@ -134,6 +141,8 @@ def build_parser(scene: Scene, prog: Optional[str] = None) -> argparse.ArgumentP
     parser.add_argument("--kernel", metavar="{" + ",".join(KERNEL_NAMES) + "}",
                         help=f"smoothing kernel (default: {params['sph.kernel']})")
     parser.add_argument("--n", metavar="N", help=f"resolution: particles per unit length (default: {params['run.n']})")
+    parser.add_argument("--compare", action="store_true",
+                        help="run standard and energy SPH from the same initial state, side by side")
     parser.add_argument("--t-end", metavar="T", help=f"end time (default: {params['run.t_end']})")
     parser.add_argument("--max-steps", metavar="K", help="stop after K steps (default: 0 = no limit)")
     parser.add_argument("--max-wall", metavar="S", help="stop at the first step boundary S seconds after the run "
@@ -191,6 +200,8 @@ def parse(scene: Scene, argv, prog: Optional[str] = None) -> tuple:
                 params.set(key, value, source=option)
         if args.no_frames:
             params.set("run.frames", False, source="--no-frames")
+        if args.compare:
+            params.set("run.compare", True, source="--compare")
         if args.video and not scene.has_frames:
             raise ValueError(f"--video: the {scene.name} scene draws no frames (profile or plot only)")
         if args.video and args.no_frames:
@@ -274,18 +285,7 @@ class RunContext:
     output_index: int = 0
     time: float = 0.0
     extra: dict = field(default_factory=dict)
-
-
-class SceneOutputs(Observer):
-    """Calls the scene's ``on_output(ctx)`` at t = 0 and at every output time."""
-
-    def __init__(self, ctx: RunContext):
-        self.ctx = ctx
-
-    def output(self, runner) -> None:
-        self.ctx.time, self.ctx.output_index = runner.time, runner.output_index
-        if self.ctx.scene.on_output:
-            self.ctx.scene.on_output(self.ctx)
+    outputs: object = None  # the apps/_outputs.SceneOutputs observer that writes the declared outputs
 
 
 def snapshot_writer(ctx: RunContext) -> Optional[SnapshotWriter]:
@@ -300,12 +300,15 @@ def make_runner(ctx: RunContext, observers=(), *, watch_signals: bool = True,
                 wall_start: Optional[float] = None) -> Runner:
     """The :class:`tisph.run.Runner` of a scene run: its schedule and limits from the parameters,
     the scene's outputs first among the observers."""
+    from ._outputs import SceneOutputs
+
     params = ctx.params
+    ctx.outputs = SceneOutputs(ctx)
     return Runner(ctx.runs, t_end=params["run.t_end"], output_dt=params["run.output_dt"],
                   snapshot_dt=params["run.snapshot_dt"], snapshots=snapshot_writer(ctx),
                   max_steps=params["run.max_steps"], max_wall_seconds=params["run.max_wall_seconds"],
                   max_projected_steps=params["run.max_projected_steps"],
-                  observers=[SceneOutputs(ctx), *observers], watch_signals=watch_signals, wall_start=wall_start)
+                  observers=[ctx.outputs, *observers], watch_signals=watch_signals, wall_start=wall_start)
 
 
 def restore_run(scene: Scene, params: Parameters, snapshot) -> Run:
@@ -567,6 +570,7 @@ def execute(scene: Scene, params: Parameters, args) -> int:
                 errors[run.formulation] = {}
                 logging.getLogger(__name__).warning("could not evaluate %s: %s", run.formulation, exc)
         ctx.extra["errors"] = errors
+        ctx.outputs.finish()
         if scene.finish:
             scene.finish(ctx)
         if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not runner.interrupted():

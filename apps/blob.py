@@ -59,12 +59,9 @@ half-width cells, 2.63 (energy, 4 tau_KH) against 2.51 (with cells one support w
 """
 from __future__ import annotations
 
-import csv
-import io
 import logging
 import math
 import sys
-import time
 
 import numpy as np
 
@@ -75,6 +72,7 @@ from tisph.state import ParticleState, support_radius
 from tisph.params import Param
 
 from ._cli import Scene, main
+from ._outputs import Diagnostic, Frames
 
 log = logging.getLogger(__name__)
 
@@ -236,19 +234,6 @@ def evaluate(run, params) -> dict:
     return fraction_errors(times, fractions, setup(params)["tau_KH"], params)
 
 
-def fraction_csv(ctx) -> str:
-    """The text of DIR/cloud_fraction.csv: t, t / tau_KH, one fraction column per formulation."""
-    tau = setup(ctx.params)["tau_KH"]
-    columns = [fraction_series(run) for run in ctx.runs]
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["t", "t_over_tau_kh"] + [run.formulation for run in ctx.runs])
-    for k in range(min(len(c[0]) for c in columns)):
-        t = columns[0][0][k]
-        writer.writerow([f"{t:.10g}", f"{t / tau:.10g}"] + [f"{c[1][k]:.10g}" for c in columns])
-    return buffer.getvalue()
-
-
 def pressure_error(sim, params) -> float:
     """max_i |P_i / P0 - 1| of a run's current state (the initial pressure equilibrium)."""
     return float(np.max(np.abs(sim.derived()["P"] / params["blob.pressure"] - 1.0)))
@@ -274,131 +259,60 @@ def initial_figures(sim, params, mass: float) -> dict:
 
 # -- frames ------------------------------------------------------------------------------------
 
-def _stack(rows, gap: int = 4) -> np.ndarray:
-    """Frames of equal width stacked top to bottom, ``gap`` black rows apart."""
-    width = max(r.shape[1] for r in rows)
-    padded = []
-    for r in rows:
-        if r.shape[1] < width:
-            r = np.concatenate([r, np.zeros((r.shape[0], width - r.shape[1], 3), dtype=np.uint8)], axis=1)
-        padded.append(r)
-    out = []
-    for k, r in enumerate(padded):
-        if k:
-            out.append(np.zeros((gap, width, 3), dtype=np.uint8))
-        out.append(r)
-    return np.concatenate(out, axis=0)
+def _fractions(run, params) -> tuple:
+    times, fractions = fraction_series(run)
+    return times.tolist(), fractions.tolist()
 
 
-def _render_frame(ctx) -> None:
-    from tisph.colour import colourbar, side_by_side
-    from tisph.render import Renderer, frame_rgb
+def _grid_codes_band(ax, ctx) -> None:
+    ax.axvspan(2.0, 3.0, color="0.85", lw=0, label="grid codes: cloud destroyed")
 
-    params = ctx.params
-    p = setup(params)
-    tau = p["tau_KH"]
-    resolution = params["run.resolution"]
-    cmap = params["blob.cmap"]
-    limits = (params["blob.vmin"], params["blob.vmax"])
-    column_limits = (params["blob.column_vmin"], params["blob.column_vmax"])
-    projection = p["dim"] == 3 and params["blob.projection"]
-    renderers = ctx.extra.setdefault("renderers", {})
-    timing = ctx.extra.setdefault("render_timing", {"image_seconds": 0.0, "frame_seconds": 0.0,
-                                                     "images": 0, "frames": 0})
-    t0 = time.perf_counter()
-    rows = []
-    for run in ctx.runs:
-        renderer = renderers.get(run.formulation)
-        if renderer is None:
-            renderer = renderers[run.formulation] = Renderer(run.sim)
-        label = [f"t = {run.sim.time / tau:.2f} tau_KH", f"{run.formulation} SPH"]
-        if p["dim"] == 3:
-            image = renderer.render("density", resolution, z=float(p["centre"][2]))
-            label.append(f"slice z = {p['centre'][2]:.3g}")
-        else:
-            image = renderer.render("density", resolution)
-        seconds = renderer.last_seconds
-        panels = [frame_rgb(image, vmin=limits[0], vmax=limits[1], cmap=cmap, log_scale=True, lines=label)]
-        if projection:
-            column = renderer.project("density", resolution)
-            seconds += renderer.last_seconds
-            panels.append(frame_rgb(column, vmin=column_limits[0], vmax=column_limits[1], cmap=cmap,
-                                    log_scale=True, lines=["column density"]))
-        if ctx.output_index > 0:  # the first images include the kernel compilation
-            timing["image_seconds"] += seconds
-            timing["images"] += 1
-        rows.append(side_by_side(panels, gap=4) if len(panels) > 1 else panels[0])
-    frame = _stack(rows)
-    if params["blob.colourbar"]:
-        bars = [colourbar(frame.shape[0], *limits, cmap=cmap, log=True, label="density")]
-        if projection:
-            bars.append(colourbar(frame.shape[0], *column_limits, cmap=cmap, log=True, label="column density"))
-        frame = side_by_side([frame] + bars, gap=4)
-    ctx.frames.write(frame)
-    if ctx.output_index > 0:
-        timing["frame_seconds"] += time.perf_counter() - t0
-        timing["frames"] += 1
+
+def _per_tau(t, params) -> float:
+    return t / setup(params)["tau_KH"]
+
+
+CLOUD = Diagnostic(
+    "cloud_mass", measure=cloud_mass, values=_fractions, label="surviving cloud fraction", csv="cloud_fraction.csv",
+    plot="cloud_fraction.png", summary_key="cloud_fraction", time_columns=(("t_over_tau_kh", _per_tau),),
+    x=(r"$t / \tau_{KH}$", _per_tau), y_limits=(0.0, 1.1), decorate=_grid_codes_band, legend="lower left",
+    title=lambda ctx: (f"blob {setup(ctx.params)['dim']}D (Agertz et al. 2007), n = {ctx.params['run.n']}, "
+                       f"N = {ctx.runs[0].sim.n}"))
+
+FRAMES = Frames(
+    field=lambda params: "density", limits=lambda params: (params["blob.vmin"], params["blob.vmax"]),
+    cmap=lambda params: params["blob.cmap"], label=lambda params: "density", log=True,
+    colourbar=lambda params: params["blob.colourbar"], stack="column",
+    lines=lambda run, params: [f"t = {run.sim.time / setup(params)['tau_KH']:.2f} tau_KH", f"{run.formulation} SPH"],
+    slice_z=lambda params: float(setup(params)["centre"][2]),
+    projection=lambda params: ((params["blob.column_vmin"], params["blob.column_vmax"])
+                               if params["blob.projection"] else None))
 
 
 # -- runner hooks ------------------------------------------------------------------------------
 
 def on_output(ctx) -> None:
-    from tisph.atomic import atomic_write_text
-
+    """The initial figures (particle counts, the pressure equilibrium) and the candidate ratio at t = 0."""
     params = ctx.params
     for run in ctx.runs:
-        mass = cloud_mass(run.sim, params)
-        if not run.series.get("cloud_mass"):
+        series = run.series.get("cloud_mass", [])
+        if len(series) == 1 and run.formulation not in ctx.extra.get("initial", {}):
+            mass = series[0][1]
             ctx.extra.setdefault("initial", {})[run.formulation] = initial_figures(run.sim, params, mass)
             if not mass > 0:
                 log.warning("%s: no particle passes the cloud cuts at t = 0; the fraction is undefined",
                             run.formulation)
-        run.record("cloud_mass", run.sim.time, mass)
     if ctx.output_index == 0 and params["blob.candidates"] and not ctx.extra.get("candidates"):
         ctx.extra["candidates"] = candidate_ratios(params)
-    atomic_write_text(ctx.out / "cloud_fraction.csv", fraction_csv(ctx))
-    if ctx.frames is not None:
-        _render_frame(ctx)
-
-
-def _plot_fraction(ctx) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from tisph.atomic import atomic_path
-
-    p = setup(ctx.params)
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.axvspan(2.0, 3.0, color="0.85", lw=0, label="grid codes: cloud destroyed")
-    for run in ctx.runs:
-        times, fractions = fraction_series(run)
-        if times.size:
-            ax.plot(times / p["tau_KH"], fractions, label=f"{run.formulation} SPH")
-    ax.set_xlabel(r"$t / \tau_{KH}$")
-    ax.set_ylabel("surviving cloud fraction")
-    ax.set_ylim(0.0, 1.1)
-    ax.set_xlim(left=0.0)
-    ax.set_title(f"blob {p['dim']}D (Agertz et al. 2007), n = {ctx.params['run.n']}, N = {ctx.runs[0].sim.n}")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower left", fontsize=8)
-    fig.tight_layout()
-    with atomic_path(ctx.out / "cloud_fraction.png") as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
 
 
 def finish(ctx) -> None:
     params = ctx.params
     p = setup(params)
     tau = p["tau_KH"]
-    first = fraction_series(ctx.runs[0])[0]
-    table = {"t": first.tolist(), "t_over_tau_kh": (first / tau).tolist()}
     at = {}
     for run in ctx.runs:
         times, fractions = fraction_series(run)
-        table[run.formulation] = fractions.tolist()
         at[run.formulation] = {f"{k:g}": fraction_at(times, fractions, k * tau) for k in report_times(params)}
     blob = {
         "dim": p["dim"], "chi": p["chi"], "mach": p["mach"], "gamma": p["gamma"], "radius": p["radius"],
@@ -408,18 +322,10 @@ def finish(ctx) -> None:
         "lattice": params["blob.lattice"], "eta": params["sph.eta"], "alpha": params["sph.alpha"],
         "balsara": params["sph.balsara"], "initial": ctx.extra.get("initial", {}),
     }
-    extra = {"cloud_fraction": table, "cloud_fraction_at": at, "blob": blob}
+    extra = {"cloud_fraction_at": at, "blob": blob}
     if ctx.extra.get("candidates"):
         extra["candidates"] = ctx.extra["candidates"]
-    timing = ctx.extra.get("render_timing")
-    if timing:
-        extra["render"] = {
-            "resolution": params["run.resolution"], "frames": len(ctx.frames) if ctx.frames is not None else 0,
-            "seconds_per_image": timing["image_seconds"] / max(timing["images"], 1),
-            "seconds_per_frame": timing["frame_seconds"] / max(timing["frames"], 1)}
     ctx.extra.setdefault("summary", {}).update(extra)
-    if params["run.frames"]:  # --no-frames skips every picture, plots included
-        _plot_fraction(ctx)
 
 
 # -- cost under contrast -------------------------------------------------------------------------
@@ -457,15 +363,11 @@ def _given(params, key: str) -> bool:
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--compare", action="store_true",
-                        help="run standard and energy SPH from the same initial state")
     parser.add_argument("--candidates", action="store_true",
                         help="measure candidate pairs per interacting pair (blob and uniform box) into summary.json")
 
 
 def apply_arguments(args, params) -> None:
-    if args.compare:
-        params.set("run.compare", True, source="--compare")
     if args.candidates:
         params.set("blob.candidates", True, source="--candidates")
     if params["blob.dim"] not in (2, 3):
@@ -536,7 +438,7 @@ SCENE = Scene(
         "blob.cmap": Param("magma", 'colour map of the frames'), "blob.colourbar": Param(True, 'draw a colour bar beside the frames'), "blob.projection": Param(True, '3D: draw column-density frames beside the slices'), "blob.candidates": Param(False, 'measure candidate pairs per interacting pair into summary.json (--candidates)'),
     },
     build=build, evaluate=evaluate, validate=validate, on_output=on_output, finish=finish,
-    has_frames=True, add_arguments=add_arguments, apply_arguments=apply_arguments,
+    diagnostics=(CLOUD,), frames=FRAMES, add_arguments=add_arguments, apply_arguments=apply_arguments,
     gamma_key="blob.gamma",
 )
 

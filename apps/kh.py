@@ -29,20 +29,14 @@ initial state and shows them side by side.
 Numerics chosen for this scene (KH is unforgiving of particle noise, McNally et al. 2012):
 Wendland C4 kernel at eta = 2.0 (H = 2 eta V^(1/2), mean neighbour number 4 pi eta^2 = 50), the
 Morris & Monaghan (1997) viscosity switch (alpha_i between 0.1 and 0.8) times the Balsara switch,
-the hexagonal-row lattice of :mod:`tisph.ics.kh`.  Measured M(1.5) at n = 48 (3 924 particles,
-energy form): 0.078 with eta 1.74 and a constant alpha = 0.8 (with Balsara), 0.089 with the time
--dependent switch, 0.106 / 0.110 / 0.117 with the switch at eta 1.9 / 2.0 / 2.2; eta 1.5-1.6
-(28-32 neighbours) falls to 0.04-0.05.  The cubic spline at about 18 neighbours gives velocity
-noise that swamps the 0.01 seed (M(1.5) = 0.011 standard, 0.009 energy at n = 64).
+the hexagonal-row lattice of :mod:`tisph.ics.kh` (docs/kh.md).  The cubic spline at about 18
+neighbours gives velocity noise that swamps the 0.01 seed.
 """
 from __future__ import annotations
 
-import csv
-import io
 import logging
 import math
 import sys
-import time
 
 import numpy as np
 
@@ -58,6 +52,7 @@ from tisph.ics.kh import LATTICES, VARIANTS, kh_initial_state
 from tisph.params import Param
 
 from ._cli import Scene, main
+from ._outputs import Diagnostic, Frames
 
 log = logging.getLogger(__name__)
 
@@ -159,17 +154,6 @@ def evaluate(run, params) -> dict:
 
 # -- outputs ---------------------------------------------------------------------------------
 
-def amplitude_csv(ctx) -> str:
-    """The text of DIR/amplitude.csv: header t,<formulation>..., one row per output time."""
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["t"] + [run.formulation for run in ctx.runs])
-    columns = [run.series.get("M", []) for run in ctx.runs]
-    for row in zip(*columns):
-        writer.writerow([f"{row[0][0]:.10g}"] + [f"{m:.10g}" for _, m in row])
-    return buffer.getvalue()
-
-
 def _limits(params):
     field = params["kh.field"]
     vmin, vmax = params["kh.vmin"], params["kh.vmax"]
@@ -178,110 +162,43 @@ def _limits(params):
     return vmin, vmax
 
 
-def _render_frame(ctx) -> None:
-    from tisph.colour import annotate, colourbar, colourise, side_by_side
-    from tisph.render import Renderer
-
-    params = ctx.params
-    field = params["kh.field"]
-    vmin, vmax = _limits(params)
-    renderers = ctx.extra.setdefault("renderers", {})
-    timing = ctx.extra.setdefault("render_timing", {"image_seconds": 0.0, "frame_seconds": 0.0,
-                                                     "images": 0, "frames": 0})
-    t0 = time.perf_counter()
-    panels = []
-    for run in ctx.runs:
-        renderer = renderers.get(run.formulation)
-        if renderer is None:
-            renderer = renderers[run.formulation] = Renderer(run.sim)
-        image = renderer.render(field, params["run.resolution"])
-        if ctx.output_index > 0:  # the first image includes the kernel compilation
-            timing["image_seconds"] += renderer.last_seconds
-            timing["images"] += 1
-        rgb = colourise(image, vmin, vmax, cmap=params["kh.cmap"])
-        panels.append(annotate(rgb, [f"t = {run.sim.time:.2f}", f"{run.formulation} SPH"]))
-    if params["kh.colourbar"]:
-        panels.append(colourbar(panels[0].shape[0], vmin, vmax, cmap=params["kh.cmap"],
-                                label=FIELD_LABELS[field]))
-    ctx.frames.write(side_by_side(panels, gap=4) if len(panels) > 1 else panels[0])
-    if ctx.output_index > 0:
-        timing["frame_seconds"] += time.perf_counter() - t0
-        timing["frames"] += 1
-
-
-def on_output(ctx) -> None:
-    from tisph.atomic import atomic_write_text
-
-    for run in ctx.runs:
-        run.record("M", run.sim.time, run_amplitude(run.sim))
-    atomic_write_text(ctx.out / "amplitude.csv", amplitude_csv(ctx))
-    if ctx.frames is not None:
-        _render_frame(ctx)
-
-
-def _plot_amplitude(ctx, reference) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from tisph.atomic import atomic_path
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for run in ctx.runs:
-        series = run.series.get("M", [])
-        if series:
-            t, m = zip(*series)
-            ax.semilogy(t, m, label=f"{run.formulation} SPH")
+def _mark_references(ax, ctx) -> None:
+    reference = _reference(ctx.params)
     if reference is not None:
         ax.semilogy(reference[0], reference[1], "k--", lw=1.0, label="reference")
     ax.plot([REFERENCE_TIME], [MCNALLY_REFERENCE_M15], "k*", ms=9, label="McNally et al. 2012 (converged)")
-    ax.set_xlabel("t")
-    ax.set_ylabel("mode amplitude M")
-    ax.set_title(f"Kelvin-Helmholtz ({ctx.params['kh.variant']}), n = {ctx.params['run.n']}, "
-                 f"N = {ctx.runs[0].sim.n}")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    with atomic_path(ctx.out / "amplitude.png") as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+
+
+AMPLITUDE = Diagnostic(
+    "M", measure=lambda sim, params: run_amplitude(sim), label="mode amplitude M", csv="amplitude.csv",
+    plot="amplitude.png", summary_key="amplitude", log_y=True, decorate=_mark_references,
+    title=lambda ctx: (f"Kelvin-Helmholtz ({ctx.params['kh.variant']}), n = {ctx.params['run.n']}, "
+                       f"N = {ctx.runs[0].sim.n}"))
+
+FRAMES = Frames(field=lambda params: params["kh.field"], limits=_limits, cmap=lambda params: params["kh.cmap"],
+                label=lambda params: FIELD_LABELS[params["kh.field"]],
+                colourbar=lambda params: params["kh.colourbar"])
 
 
 def finish(ctx) -> None:
     params = ctx.params
-    reference = _reference(params)
-    amplitude = {"t": [t for t, _ in ctx.runs[0].series.get("M", [])]}
     at = {}
     for run in ctx.runs:
-        series = run.series.get("M", [])
-        amplitude[run.formulation] = [m for _, m in series]
-        times = [t for t, _ in series]
-        at[run.formulation] = {f"{t:g}": amplitude_at(times, amplitude[run.formulation], t)
+        times, values = AMPLITUDE.series(run, params)
+        at[run.formulation] = {f"{t:g}": amplitude_at(times, values, t)
                                for t in sorted({1.0, REFERENCE_TIME, 2.0, *reference_times(params)})}
-    extra = {"amplitude": amplitude, "amplitude_at": at,
+    extra = {"amplitude_at": at,
              "reference": {"M_t1.5": MCNALLY_REFERENCE_M15, "source": "McNally, Lyra & Passy 2012",
                            "file": params["kh.reference"] or None},
              "kh": {"variant": params["kh.variant"], "lattice": params["kh.lattice"],
                     "eta": params["sph.eta"], "alpha": params["sph.alpha"],
                     "balsara": params["sph.balsara"]}}
-    timing = ctx.extra.get("render_timing")
-    if timing:
-        extra["render"] = {
-            "field": params["kh.field"], "resolution": params["run.resolution"],
-            "frames": len(ctx.frames) if ctx.frames is not None else 0,
-            "seconds_per_image": timing["image_seconds"] / max(timing["images"], 1),
-            "seconds_per_frame": timing["frame_seconds"] / max(timing["frames"], 1)}
     ctx.extra.setdefault("summary", {}).update(extra)
-    if params["run.frames"]:  # --no-frames skips every picture, plots included
-        _plot_amplitude(ctx, reference)
 
 
 # -- command line ------------------------------------------------------------------------------
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--compare", action="store_true",
-                        help="run standard and energy SPH from the same initial state, side by side")
     parser.add_argument("--reference", metavar="FILE",
                         help="reference M(t) curve, CSV with the header t,amplitude")
     parser.add_argument("--field", metavar="{" + ",".join(FIELD_LIMITS) + "}",
@@ -289,8 +206,6 @@ def add_arguments(parser) -> None:
 
 
 def apply_arguments(args, params) -> None:
-    if args.compare:
-        params.set("run.compare", True, source="--compare")
     if args.reference:
         params.set("kh.reference", args.reference, source="--reference")
     if args.field:
@@ -336,8 +251,8 @@ SCENE = Scene(
         "kh.field": Param("density", 'field of the frames: density, pressure, u, |v|, vx, vy'), "kh.vmin": Param(0.0, 'lower colour limit of the frames (vmin = vmax = 0: from the initial state)'), "kh.vmax": Param(0.0, 'upper colour limit of the frames'), "kh.cmap": Param("viridis", 'colour map of the frames'),
         "kh.colourbar": Param(True, 'draw a colour bar beside the frames'), "kh.reference": Param("", 'CSV of a reference M(t) to compare with (also --reference FILE)'), "kh.reference_times": Param("1.0,1.5,2.0", 'times at which M is compared with the reference, comma-separated'),
     },
-    build=build, evaluate=evaluate, validate=validate, on_output=on_output, finish=finish,
-    has_frames=True, add_arguments=add_arguments, apply_arguments=apply_arguments,
+    build=build, evaluate=evaluate, validate=validate, finish=finish,
+    diagnostics=(AMPLITUDE,), frames=FRAMES, add_arguments=add_arguments, apply_arguments=apply_arguments,
     gamma_key="kh.gamma",
 )
 

@@ -7,6 +7,8 @@ import tomllib
 
 import pytest
 
+from tisph.apps.__main__ import SCENES
+
 from tisph.apps import contact, sod
 from tisph.apps._cli import EXIT_BAD_INPUT, EXIT_UNSTABLE, main
 
@@ -104,7 +106,11 @@ def test_help_lists_every_option_and_parameter_with_defaults(capsys):
     assert "sph.formulation = energy\n" in text  # plain values, not Python reprs
 
 
-@pytest.mark.parametrize("scene_name", ["sod", "contact", "square", "kh", "blob"])
+#: A small resolution per registered scene (tisph.apps.__main__.SCENES) for the runs below.
+SMALL_N = {"sod": 32, "contact": 16, "square": 8, "kh": 8, "blob": 10}
+
+
+@pytest.mark.parametrize("scene_name", SCENES)
 def test_every_parameter_of_every_scene_has_a_meaning(scene_name):
     import importlib
 
@@ -113,11 +119,12 @@ def test_every_parameter_of_every_scene_has_a_meaning(scene_name):
     assert missing == []
 
 
-@pytest.mark.parametrize("scene_name, n", [("sod", 32), ("contact", 16), ("square", 8), ("kh", 8), ("blob", 10)])
-def test_no_frames_writes_no_picture_in_any_scene(scene_name, n, tmp_path):
+@pytest.mark.parametrize("scene_name", SCENES)
+def test_no_frames_writes_no_picture_in_any_scene(scene_name, tmp_path):
     """``--no-frames`` skips every picture a scene draws (frames, video, plots) and nothing else."""
     import importlib
 
+    n = SMALL_N[scene_name]
     scene = importlib.import_module(f"tisph.apps.{scene_name}").SCENE
     code = main(scene, ["--n", str(n), "--max-steps", "2", "--no-frames", "--quiet", "--out", str(tmp_path)])
     assert code == 0

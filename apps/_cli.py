@@ -455,8 +455,10 @@ def _resume_frames(directory: Path, count: int):
 
 
 def run_formulations(params: Parameters) -> list:
-    """The formulations a run steps: standard and energy with run.compare, else sph.formulation."""
-    return ["standard", "energy"] if params["run.compare"] else [params["sph.formulation"]]
+    """The formulations a run steps: tisph.formulations.COMPARE with run.compare, else sph.formulation."""
+    from tisph.formulations import COMPARE
+
+    return list(COMPARE) if params["run.compare"] else [params["sph.formulation"]]
 
 
 def new_runs(scene: Scene, params: Parameters) -> list:

@@ -10,7 +10,7 @@ re-renders a ``--compare`` run.
 
 The images come from the same renderer a run uses (:class:`tisph.render.Renderer`, SPH
 interpolation over the engine's neighbour grid).  A snapshot written by a run is loaded into a
-Simulation with its saved densities and cell order (:func:`tisph.io.load_into_simulation`), so a
+Simulation with its saved densities and cell order (:func:`tisph.checkpoint.load_into_simulation`), so a
 frame shows exactly the state the run had; one Simulation and renderer per panel are reused for
 every frame.  Other snapshots (plain :func:`tisph.io.write_snapshot` files, SWIFT's own) get
 their densities recomputed by ``initialise()``.
@@ -160,16 +160,16 @@ class Panel:
         self.renderer = None
 
     def load(self, snapshot):
-        from tisph import io
+        from tisph import checkpoint
         from tisph.render import Renderer
         from tisph.simulation import Simulation
 
         restartable = bool(snapshot.restart.get("engine"))
         fits = self.sim is not None and (self.sim.n, self.sim.dim) == (snapshot.state.n, snapshot.dim)
         if restartable and fits and self.sim.config.formulation == snapshot.restart["config"]["formulation"]:
-            io.load_into_simulation(self.sim, snapshot)
+            checkpoint.load_into_simulation(self.sim, snapshot)
         elif restartable:
-            self.sim = io.simulation_from_snapshot(snapshot)
+            self.sim = checkpoint.simulation_from_snapshot(snapshot)
             self.renderer = None
         else:
             state = snapshot.state.copy()

@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from tisph.formulations import FORMULATIONS
 from tisph.ics.lattice import cubic_lattice
 from tisph.integrator import InstabilityError
 from tisph.kernels import get_kernel
@@ -28,9 +29,11 @@ def symmetric_sum_numpy(state, weights, kernel):
     return (w * weights[None, :]).sum(axis=1)
 
 
-@pytest.mark.parametrize("formulation", ["standard", "energy-seed"])
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("dim,per_side", [(1, 40), (2, 14), (3, 7)])
 def test_uniform_lattice_sums_are_exact_and_forces_vanish(formulation, dim, per_side):
+    """Every registered formulation: on a uniform lattice with one H the symmetrised and the
+    own-support sums coincide, and the forces vanish."""
     state = lattice_state(dim, per_side)
     sim = Simulation(state, SimConfig(formulation=formulation, kernel="cubic", fixed_h=True))
     sim.initialise()
@@ -38,7 +41,7 @@ def test_uniform_lattice_sums_are_exact_and_forces_vanish(formulation, dim, per_
     kernel = get_kernel("cubic", dim)
     rho_ref = symmetric_sum_numpy(state, state.m, kernel)
     np.testing.assert_allclose(d["rho"], rho_ref, rtol=1e-12)
-    if formulation == "energy-seed":
+    if "q" in sim.store.extra_fields:
         q_ref = symmetric_sum_numpy(state, state.m * state.u, kernel)
         np.testing.assert_allclose(d["q"], q_ref, rtol=1e-12)
     P = d["P"].mean()
@@ -58,7 +61,7 @@ def disordered_state(dim, per_side, seed, amplitude=0.2, velocity=0.3):
     return state
 
 
-@pytest.mark.parametrize("formulation", ["standard", "energy"])
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("dim,per_side", [(1, 64), (2, 16), (3, 8)])
 def test_momentum_is_conserved_to_round_off(formulation, dim, per_side):
     state = disordered_state(dim, per_side, seed=dim)
@@ -83,7 +86,7 @@ def energy_error(formulation, dt, steps):
     return abs(sim.totals()["energy"] / e0 - 1.0), sim
 
 
-@pytest.mark.parametrize("formulation", ["standard", "energy"])
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 def test_energy_error_without_viscosity_is_small_and_second_order(formulation):
     """200 steps of a disordered periodic box, alpha = 0: |dE/E| shrinks ~ dt^2."""
     e_coarse, sim = energy_error(formulation, 2e-3, 200)

@@ -14,7 +14,7 @@ import h5py
 import numpy as np
 import pytest
 
-from tisph import io
+from tisph import checkpoint, io
 from tisph.apps import sod
 from tisph.apps._cli import load_restart, main
 from tisph.ics.square import square_initial_state
@@ -114,11 +114,11 @@ def test_2d_energy_form_restart_is_bitwise_and_a_naive_one_is_not(tmp_path):
     a = Simulation(moving_square(), config)
     for _ in range(19):
         a.step()
-    path = io.write_simulation_snapshot(tmp_path / "snapshot_0001.hdf5", a, parameters={"Scene:name": "square"})
+    path = checkpoint.write_simulation_snapshot(tmp_path / "snapshot_0001.hdf5", a, parameters={"Scene:name": "square"})
     snapshot = io.load(path)
     for _ in range(21):
         a.step()
-    b = io.simulation_from_snapshot(snapshot)
+    b = checkpoint.simulation_from_snapshot(snapshot)
     assert b.grid.rebuilds == 20 and b.stats.steps == 19
     for _ in range(21):
         b.step()

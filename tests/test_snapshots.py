@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import tisph
-from tisph import io
+from tisph import checkpoint, io
+from tisph.formulations.energy import EnergySPH
 from tisph.apps import sod
 from tisph.apps._cli import EXIT_BAD_INPUT, EXIT_INTERRUPTED, main
 from tisph.run import last_output_index, output_schedule
@@ -34,7 +35,7 @@ def run2d(tmp_path_factory):
     for _ in range(7):
         sim.step()
     path = tmp_path_factory.mktemp("run2d") / "snapshot_0003.hdf5"
-    io.write_simulation_snapshot(path, sim, parameters=PARAMETERS, runner={"scene": "square", "formulation": "energy"})
+    checkpoint.write_simulation_snapshot(path, sim, parameters=PARAMETERS, runner={"scene": "square", "formulation": "energy"})
     fields, scalars = sim.restart_data()
     return sim, path, sim.store_state(), fields, scalars
 
@@ -69,13 +70,14 @@ def test_run_snapshot_round_trips_every_field(run2d):
         assert float(hydro["Kernel eta"][0]) == pytest.approx(2 * 1.2 / gamma_k, rel=1e-7)
         assert float(hydro["Kernel target N_ngb"][0]) == pytest.approx(math.pi * 2.4**2, rel=1e-7)
         assert f["Code"].attrs["Code Version"] == tisph.__version__.encode()
-        revision = io.git_revision()
+        revision = checkpoint.git_revision()
         if revision:
             assert f["Code"].attrs["Git Revision"] == revision.encode()
         for group in ("Header", "Units", "InternalCodeUnits", "Policy", "Cosmology", "Parameters", "TisphRestart"):
             assert group in f, group
     assert snap.scheme == {"scheme": "energy", "kernel": "wendland_c2", "gamma": 5.0 / 3.0, "eta": 1.2,
-                           "neighbours": math.pi * 2.4**2, "dim": 2, "cfl": 0.3}
+                           "neighbours": math.pi * 2.4**2, "dim": 2, "cfl": 0.3,
+                           "description": EnergySPH.description}
 
 
 def cube_state(n: int = 6, seed: int = 5) -> ParticleState:
@@ -90,7 +92,7 @@ def test_swiftsimio_loads_2d_and_3d_run_snapshots(run2d, tmp_path):
     sim3 = Simulation(cube_state(), SimConfig(formulation="standard", kernel="cubic"))
     for _ in range(2):
         sim3.step()
-    path3 = io.write_simulation_snapshot(tmp_path / "snapshot_0000.hdf5", sim3, parameters={})
+    path3 = checkpoint.write_simulation_snapshot(tmp_path / "snapshot_0000.hdf5", sim3, parameters={})
     sim2, path2 = run2d[0], run2d[1]
     for sim, path, kernel in ((sim2, path2, "wendland_c2"), (sim3, path3, "cubic")):
         state = sim.store_state()

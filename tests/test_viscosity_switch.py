@@ -3,7 +3,7 @@ restart and bad values."""
 import numpy as np
 import pytest
 
-from tisph import io
+from tisph import checkpoint, io
 from tisph.apps import sod
 from tisph.apps._cli import main
 from tisph.simulation import SimConfig, Simulation
@@ -73,12 +73,12 @@ def test_restart_with_the_switch_is_bitwise(tmp_path):
     a = Simulation(moving_square(), config)
     for _ in range(9):
         a.step()
-    snapshot = io.load(io.write_simulation_snapshot(tmp_path / "snapshot_0001.hdf5", a,
+    snapshot = io.load(checkpoint.write_simulation_snapshot(tmp_path / "snapshot_0001.hdf5", a,
                                                     parameters={"Scene:name": "square"}))
     assert "ViscosityParameters" in snapshot.derived
     for _ in range(12):
         a.step()
-    b = io.simulation_from_snapshot(snapshot)
+    b = checkpoint.simulation_from_snapshot(snapshot)
     for _ in range(12):
         b.step()
     sa, sb = a.store_state(), b.store_state()

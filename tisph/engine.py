@@ -91,8 +91,8 @@ class Engine:
         self.capacity = int(capacity)
         self.in_use = False
         form_cls = formulation_class(key.formulation)
-        self.store = st = ParticleStore(self.capacity, key.dim, energy_density=form_cls.uses_energy_density,
-                                        curl=key.curl, gradh=form_cls.uses_gradh, alpha=key.switch)
+        self.store = st = ParticleStore(self.capacity, key.dim, fields=tuple(f.name for f in form_cls.particle_fields),
+                                        curl=key.curl, alpha=key.switch)
         self.kernel = get_kernel(key.kernel, key.dim)
         # gamma, eta and the coefficients below are placeholders until configure()
         self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h, h_from=key.h_from)

@@ -33,21 +33,17 @@ gamma_K = H/h is their Table 1.  tisph's state holds H itself, so ``SmoothingLen
 gamma_K; the exact H is also written as ``KernelSupportRadii`` so that loading does not depend
 on a division being undone exactly.
 
-Snapshots of a run (:func:`write_simulation_snapshot`) are restart files as well: particles in
-the engine's current cell order, the previous force pass (Accelerations, InternalEnergyRates,
-VelocityDivergences) and the engine's scalars in ``/TisphRestart``, so that
-:func:`simulation_from_snapshot` continues the run bit for bit at the same thread count.
+Snapshots of a run are restart files as well (:mod:`tisph.restart` writes what the engine needs
+beyond the particles into the ``/TisphRestart`` group and reads it back).
 """
 from __future__ import annotations
 
 import datetime
-import functools
 import json
 import logging
 import math
 import os
 import socket
-import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Optional, Tuple, Union
@@ -67,11 +63,8 @@ __all__ = [
     "atomic_write_text",
     "kernel_gamma",
     "load",
-    "load_into_simulation",
     "support_radius_from_swift",
-    "simulation_from_snapshot",
     "swift_smoothing_length",
-    "write_simulation_snapshot",
     "write_snapshot",
 ]
 
@@ -176,6 +169,16 @@ _DENSITY = (1, -3, 0, 0, 0)
 _PRESSURE = (1, -1, -2, 0, 0)
 _NONE = (0, 0, 0, 0, 0)
 
+#: Dimensions by name, as (unit exponents (M, L, t, I, T), scale-factor exponent (a function of gamma)).
+UNITS = {
+    "none": (_NONE, 0.0),
+    "length": (_LENGTH, 1.0),
+    "speed": (_SPEED, 0.0),
+    "density": (_DENSITY, -3.0),
+    "specific_energy": (_SPECIFIC_ENERGY, lambda g: -3.0 * (g - 1.0)),
+    "pressure": (_PRESSURE, lambda g: -3.0 * g),
+}
+
 
 @dataclass(frozen=True)
 class FieldInfo:
@@ -192,7 +195,9 @@ class FieldInfo:
 
 
 # Names, units and a-scale exponents as SWIFT's pressure-energy scheme writes them
-# (hydro/PressureEnergy/hydro_io.h); the last entries are tisph's own fields.
+# (hydro/PressureEnergy/hydro_io.h); the last entries are tisph's own fields.  A formulation's own
+# datasets are declared with the formulation (tisph.formulations.base.ParticleField, units by
+# the names of UNITS).
 FIELDS: Dict[str, FieldInfo] = {
     "Coordinates": FieldInfo(_LENGTH, 1.0, "Co-moving positions of the particles"),
     "Velocities": FieldInfo(_SPEED, 0.0, "Peculiar velocities of the particles"),
@@ -208,10 +213,6 @@ FIELDS: Dict[str, FieldInfo] = {
     "Pressures": FieldInfo(_PRESSURE, lambda g: -3.0 * g, "Co-moving smoothed pressures of the particles"),
     "Accelerations": FieldInfo((0, 1, -2, 0, 0), 1.0, "Accelerations of the particles"),
     "SoundSpeeds": FieldInfo(_SPEED, lambda g: -1.5 * (g - 1.0), "Sound speeds of the particles"),
-    "InternalEnergyDensities": FieldInfo(
-        _PRESSURE, lambda g: -3.0 * g,
-        "Smoothed internal energy densities q_i = sum_j m_j u_j W_ij of the particles "
-        "(energy form SPH, Makino 2010, eq. 11; P = (gamma - 1) q, eq. 16)"),
     "KernelSupportRadii": FieldInfo(
         _LENGTH, 1.0,
         "Kernel support radii H of the particles (the kernel vanishes for r >= H); "
@@ -251,11 +252,6 @@ _POLICY_NAMES = (
     "black holes", "fof search", "time-step limiter", "time-step sync", "csds", "line of sight",
     "sink", "rt", "power spectra", "moving mesh", "moving mesh hydro", "no_io",
 )
-_SCHEME_DESCRIPTIONS = {
-    "energy": "Energy form SPH (Makino 2010) with grad-h terms: pressure-energy SPH, Hopkins 2013",
-    "energy-seed": "Energy form SPH, the symmetrised equations of Makino 2010 (Ritchie & Thomas 2001)",
-    "standard": "Density-energy SPH (Monaghan 1992)",
-}
 
 
 def _physical_cgs_expression(exponents, a_exponent: float) -> str:
@@ -278,9 +274,16 @@ def _physical_cgs_expression(exponents, a_exponent: float) -> str:
 
 def _field_info(name: str) -> FieldInfo:
     info = FIELDS.get(name)
-    if info is None:
-        return FieldInfo(_NONE, 0.0, f"{name} (tisph field in code units; units not recorded)")
-    return info
+    if info is not None:
+        return info
+    from .formulations import FORMULATIONS
+
+    for form_cls in FORMULATIONS.values():
+        for declared in form_cls.particle_fields:
+            if declared.dataset == name:
+                exponents, a_exponent = UNITS[declared.unit]
+                return FieldInfo(exponents, a_exponent, declared.description)
+    return FieldInfo(_NONE, 0.0, f"{name} (tisph field in code units; units not recorded)")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -528,7 +531,7 @@ def _write_metadata_groups(f: h5py.File, kernel: str, dim: int, scheme: dict, sc
     hydro = f.create_group("HydroScheme")
     gamma_k = kernel_gamma(kernel, dim)
     name = str(scheme.get("scheme", ""))
-    hydro.attrs["Scheme"] = _text(_SCHEME_DESCRIPTIONS.get(name, name))
+    hydro.attrs["Scheme"] = _text(str(scheme.get("description") or name))
     hydro.attrs["Kernel function"] = _text(SWIFT_KERNEL_NAMES[kernel])
     hydro.attrs["Kernel gamma"] = _f32(gamma_k)
     hydro.attrs["Dimension"] = _i32(dim)
@@ -773,122 +776,3 @@ def _load_open(path: Path, f: h5py.File) -> Snapshot:
         restart = json.loads(_decode(f[_RESTART_GROUP].attrs[_RESTART_ATTRIBUTE]))
     return Snapshot(path=path, state=state, derived=derived, scheme=scheme, parameters=parameters,
                     time=time, dim=dim, code=code, restart=restart)
-
-
-# ---------------------------------------------------------------------------------------------
-# Snapshots of a running simulation, and restarting from one
-# ---------------------------------------------------------------------------------------------
-
-RESTART_FORMAT = 1
-
-# Simulation.restart_data() field -> snapshot dataset (SWIFT's names where SWIFT has one).
-RESTART_DATASETS = {"rho": "Densities", "P": "Pressures", "q": "InternalEnergyDensities",
-                    "acc": "Accelerations", "udot": "InternalEnergyRates", "divv": "VelocityDivergences",
-                    "ngb": "NeighbourCounts", "alpha": "ViscosityParameters",
-                    "h_next": "KernelSupportProposals", "h_prev": "PreviousKernelSupportProposals"}
-
-
-@functools.lru_cache(maxsize=1)
-def git_revision() -> Optional[str]:
-    """``git describe --always --dirty`` of the tree tisph is imported from; None when unknown."""
-    try:
-        out = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "describe", "--always",
-                              "--dirty", "--abbrev=12"], capture_output=True, text=True, timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    text = out.stdout.strip()
-    return text if out.returncode == 0 and text else None
-
-
-def simulation_scheme(sim) -> Dict[str, Any]:
-    """The HydroScheme entries of a :class:`tisph.simulation.Simulation` (scheme, kernel, gamma,
-    eta, target neighbour number inside the support, dimension, CFL number)."""
-    from .state import neighbour_number
-
-    cfg = sim.config
-    return {"scheme": cfg.formulation, "kernel": cfg.kernel, "gamma": cfg.gamma, "eta": cfg.eta,
-            "neighbours": neighbour_number(cfg.eta, sim.dim), "dim": sim.dim, "cfl": cfg.cfl}
-
-
-def write_simulation_snapshot(path: PathLike, sim, *, parameters: Dict[str, Any],
-                              code: Optional[Dict[str, Any]] = None,
-                              runner: Optional[Dict[str, Any]] = None) -> Path:
-    """Snapshot of a running simulation, in the engine's current (cell) particle order.
-
-    Besides the SWIFT fields it holds everything :func:`simulation_from_snapshot` needs to
-    continue the run bit for bit: the previous force pass (Accelerations, InternalEnergyRates,
-    VelocityDivergences) as datasets, and the engine's scalars (next dt, step and guard
-    counters, grid schedule, resolved u floor, configuration) in ``/TisphRestart``.  ``runner``
-    adds the caller's own state (JSON-able) as ``Snapshot.restart["runner"]``.
-    """
-    import dataclasses
-
-    state = sim.store_state()
-    fields, scalars = sim.restart_data()
-    derived = {RESTART_DATASETS[k]: (_pad_columns(v, 0.0) if k == "acc" else v) for k, v in fields.items()}
-    config = dataclasses.asdict(sim.config)
-    config["u_floor"] = scalars["u_floor"]
-    restart = {"format": RESTART_FORMAT, "config": config, "engine": scalars, "runner": dict(runner or {})}
-    code = dict(code or {})
-    revision = git_revision()
-    if revision and "Git Revision" not in code:
-        code["Git Revision"] = revision
-    return write_snapshot(path, state, derived=derived, scheme=simulation_scheme(sim), parameters=parameters,
-                          code=code, restart=restart)
-
-
-def simulation_from_snapshot(snapshot: Snapshot, config=None):
-    """A :class:`tisph.simulation.Simulation` that continues the run stored in ``snapshot``.
-
-    ``config`` (a SimConfig) defaults to the stored one; its ``u_floor`` is always taken from the
-    snapshot.  Raises SnapshotError when the snapshot holds no restart data (e.g. one written by
-    SWIFT, or by :func:`write_snapshot` alone).
-    """
-    import dataclasses
-
-    from .simulation import SimConfig, Simulation
-
-    restart = snapshot.restart
-    if not restart or "engine" not in restart:
-        raise SnapshotError(f"snapshot {snapshot.path}: holds no restart data (not written by a tisph run)")
-    if restart.get("format") != RESTART_FORMAT:
-        raise SnapshotError(f"snapshot {snapshot.path}: restart data format {restart.get('format')!r} "
-                            f"is not {RESTART_FORMAT}")
-    engine = restart["engine"]
-    if config is None:
-        known = {f.name for f in dataclasses.fields(SimConfig)}
-        config = SimConfig(**{k: v for k, v in restart["config"].items() if k in known})
-    config = dataclasses.replace(config, u_floor=float(engine["u_floor"]))
-    state = snapshot.state.copy()
-    state.extra = {}
-    sim = Simulation(state, config)
-    _restore(sim, snapshot, engine)
-    return sim
-
-
-def load_into_simulation(sim, snapshot: Snapshot) -> None:
-    """Load a snapshot of the same run (same N, dimension and configuration) into an existing
-    Simulation, as :func:`simulation_from_snapshot` would have built it, without compiling anew."""
-    restart = snapshot.restart
-    if not restart or "engine" not in restart:
-        raise SnapshotError(f"snapshot {snapshot.path}: holds no restart data (not written by a tisph run)")
-    if (snapshot.state.n, snapshot.dim) != (sim.n, sim.dim):
-        raise SnapshotError(f"snapshot {snapshot.path}: {snapshot.state.n} particles in {snapshot.dim}D, "
-                            f"the simulation has {sim.n} in {sim.dim}D")
-    state = snapshot.state.copy()
-    state.extra = {}
-    sim.store.load(state)
-    sim.time = float(state.time)
-    _restore(sim, snapshot, restart["engine"])
-
-
-def _restore(sim, snapshot: Snapshot, engine: Dict[str, Any]) -> None:
-    fields = {}
-    for name, dataset in RESTART_DATASETS.items():
-        if dataset in snapshot.derived:
-            data = snapshot.derived[dataset]
-            fields[name] = data[:, :snapshot.dim] if name == "acc" else data
-    try:
-        sim.restore(fields, engine)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise SnapshotError(f"snapshot {snapshot.path}: restart data unusable ({exc})") from None

@@ -6,10 +6,10 @@ store and the kernels compiled for it serve runs of any size up to its capacity
 (:mod:`tisph.engine`).  The periodic box is a field too, for the same reason.  Optional fields
 are allocated only when the run needs them:
 
-* ``q`` (internal-energy density, Makino 2010 eq. 11) only for the energy formulations;
 * ``curl`` and ``balsara`` only when the Balsara (1995) switch is on (2D/3D);
 * ``alpha`` (per-particle viscosity parameter) only with the Morris & Monaghan (1997) switch;
-* ``gradh`` (the grad-h correction factor) only for grad-h formulations.
+* the formulation's own fields, as it declares them (``fields``: ``q`` for the energy forms,
+  ``gradh`` for the grad-h forms; tisph.formulations.base.ParticleField).
 """
 
 import numpy as np
@@ -40,8 +40,8 @@ class ParticleStore:
     the next guess is extrapolated) and a scratch field for the h iteration.
     """
 
-    def __init__(self, n: int, dim: int, *, energy_density: bool = False, curl: bool = False,
-                 gradh: bool = False, alpha: bool = False, capacity: int = 0):
+    def __init__(self, n: int, dim: int, *, fields: tuple = (), curl: bool = False, alpha: bool = False,
+                 capacity: int = 0):
         if n <= 0:
             raise ValueError(f"a store needs at least one particle, got {n}")
         if dim not in (1, 2, 3):
@@ -77,12 +77,16 @@ class ParticleStore:
         self.scratch = ti.field(real, n)
         self.h_next = ti.field(real, n)  # the last density pass's Newton proposal for h
         self.h_prev = ti.field(real, n)  # the previous step's h_next (0: no history yet)
-        self.has_q, self.has_curl, self.has_gradh = energy_density, curl, gradh
-        self.q = ti.field(real, n) if energy_density else None
+        self.has_curl = curl
         self.curl = ti.field(real, n) if curl else None
         self.balsara = ti.field(real, n) if curl else None
-        self.gradh = ti.field(real, n) if gradh else None
         self.alpha = ti.field(real, n) if alpha else None
+        # the formulation's own per-particle fields (tisph.formulations.base.ParticleField)
+        self.extra_fields = tuple(fields)
+        for name in self.extra_fields:
+            if hasattr(self, name):
+                raise ValueError(f"a formulation's field {name!r} clashes with a store field")
+            setattr(self, name, ti.field(real, n))
         self._vec_type = vec
 
     @property
@@ -134,7 +138,7 @@ class ParticleStore:
             return self._transfers[key]
         layout, reals, ints = [], 0, 0
         for name in names:
-            f = getattr(self, name)
+            f = getattr(self, name, None)
             if f is None:
                 continue
             if isinstance(f, ti.MatrixField):
@@ -190,7 +194,7 @@ class ParticleStore:
 
     def put(self, name: str, values) -> None:
         """Set the first ``n`` entries of field ``name`` from a host array (cast to its type)."""
-        if getattr(self, name) is None:
+        if getattr(self, name, None) is None:
             raise ValueError(f"this store has no field {name!r}")
         self.write({name: values})
 
@@ -226,6 +230,6 @@ class ParticleStore:
         """Bytes of particle data per particle (fields only; the neighbour grid is separate)."""
         size = 8 if self.real == ti.f64 else 4
         vec_fields = 4  # x, v, vp, acc
-        scalar_fields = 13 + sum(f is not None for f in (self.q, self.curl, self.balsara, self.gradh, self.alpha))
+        scalar_fields = 13 + len(self.extra_fields) + sum(f is not None for f in (self.curl, self.balsara, self.alpha))
         scalars = vec_fields * self.dim + scalar_fields
         return scalars * size + 4 + 8  # ngb (i32), ids (i64)

@@ -327,8 +327,12 @@ class Simulation:
 
     # -- restart ------------------------------------------------------------------------------
     def _restart_field_names(self) -> tuple:
-        return (("acc", "udot", "divv", "rho", "P", "ngb", "h_next", "h_prev") + (("q",) if self.store.has_q else ())
+        return (("acc", "udot", "divv", "rho", "P", "ngb", "h_next", "h_prev") + self._saved_fields()
                 + (("alpha",) if self.store.alpha is not None else ()))
+
+    def _saved_fields(self) -> tuple:
+        """The formulation's own fields that snapshots hold (those it declares with a dataset)."""
+        return tuple(f.name for f in self.form.particle_fields if f.dataset)
 
     def restart_data(self) -> tuple:
         """(fields, scalars): what the next step needs beyond :meth:`store_state`, in store order.
@@ -413,8 +417,9 @@ class Simulation:
         self._initialised = bool(scalars["initialised"])
 
     def derived(self) -> dict:
-        """rho, P (and q for the energy form), divv, ngb in particle-id order."""
-        names = ["rho", "P", "divv", "ngb", "ids", "acc", "udot"] + (["q"] if self.store.has_q else [])
+        """rho, P, divv, ngb, acc, udot and the formulation's own saved fields (q for the energy
+        forms) in particle-id order."""
+        names = ["rho", "P", "divv", "ngb", "ids", "acc", "udot"] + list(self._saved_fields())
         a = self.store.arrays(names)
         order = np.argsort(a.pop("ids"), kind="stable")
         return {k: v[order] for k, v in a.items()}

@@ -8,6 +8,10 @@ from .standard_gradh import StandardGradhSPH
 
 FORMULATIONS = {"standard": StandardSPH, "energy": EnergySPH,
                 "standard-gradh": StandardGradhSPH, "energy-seed": EnergySeedSPH}
+"""The registry: one line per formulation (its module declares everything else about it)."""
+
+COMPARE = ("standard", "energy")
+"""What ``--compare`` runs side by side: standard SPH and the energy form that works at contacts."""
 
 LEGACY_NAMES = {"energy": "energy-seed", "energy-gradh": "energy"}
 """What a formulation name written by tisph 0.1 (snapshots, config files) is called now: 0.1

@@ -18,18 +18,47 @@ particle's own support W(r, H_i) instead.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Optional
+
 import taichi as ti
 
 from ..kernels import SmoothingKernel
 from ..particles import ParticleStore
 
 
+@dataclass(frozen=True)
+class ParticleField:
+    """A per-particle field a formulation adds to the store (``store.<name>``, one real each).
+
+    ``dataset``: its name in snapshots and restart files (None: recomputed by every density
+    pass, so neither written nor restored); ``unit``: its dimensions, by a name of
+    :data:`tisph.io.UNITS`; ``description``: the snapshot dataset's Description.
+    """
+
+    name: str
+    description: str
+    dataset: Optional[str] = None
+    unit: str = "none"
+
+
+#: The internal-energy density of the energy forms (Makino 2010, eq. 11; P = (gamma - 1) q, eq. 16).
+ENERGY_DENSITY = ParticleField(
+    "q", "Smoothed internal energy densities q_i = sum_j m_j u_j W_ij of the particles (energy form SPH, "
+    "Makino 2010, eq. 11; P = (gamma - 1) q, eq. 16)", dataset="InternalEnergyDensities", unit="pressure")
+
+
 @ti.data_oriented
 class SymmetrisedFormulation:
-    """Base for formulations whose sums use Wbar_ij and its gradient."""
+    """Base for formulations whose sums use Wbar_ij and its gradient.
+
+    A formulation declares its own data: ``particle_fields`` (:class:`ParticleField`, the store
+    fields it needs beyond the common ones), ``description`` (the snapshot's HydroScheme text).
+    """
 
     name = "base"
-    uses_energy_density = False
+    description = ""
+    particle_fields: tuple = ()
     uses_gradh = False
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
@@ -175,6 +204,8 @@ class GatherFormulation(SymmetrisedFormulation):
 
     uses_gradh = True
     n_extra = 0
+    #: The grad-h factor of the force (its meaning is the subclass's), recomputed every density pass.
+    GRADH = ParticleField("gradh", "grad-h correction factor of the force (recomputed every density pass)")
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
                  curl: bool, fixed_h: bool = False, h_from: str = "formulation"):

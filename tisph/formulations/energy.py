@@ -28,13 +28,14 @@ from __future__ import annotations
 
 import taichi as ti
 
-from .base import GatherFormulation
+from .base import ENERGY_DENSITY, GatherFormulation
 
 
 @ti.data_oriented
 class EnergySPH(GatherFormulation):
     name = "energy"
-    uses_energy_density = True
+    description = "Energy form SPH (Makino 2010) with grad-h terms: pressure-energy SPH, Hopkins 2013"
+    particle_fields = (ENERGY_DENSITY, GatherFormulation.GRADH)
     n_extra = 3  # q, dq/dH, rho
 
     @ti.func

@@ -25,13 +25,14 @@ from __future__ import annotations
 
 import taichi as ti
 
-from .base import SymmetrisedFormulation
+from .base import ENERGY_DENSITY, SymmetrisedFormulation
 
 
 @ti.data_oriented
 class EnergySeedSPH(SymmetrisedFormulation):
     name = "energy-seed"
-    uses_energy_density = True
+    description = "Energy form SPH, the symmetrised equations of Makino 2010 (Ritchie & Thomas 2001)"
+    particle_fields = (ENERGY_DENSITY,)
 
     @ti.func
     def volume_weight(self, j):

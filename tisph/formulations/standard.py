@@ -15,6 +15,8 @@ from .base import SymmetrisedFormulation
 @ti.data_oriented
 class StandardSPH(SymmetrisedFormulation):
     name = "standard"
+    description = "Density-energy SPH with the symmetrised kernel (Makino 2010, eqs. 1-6; Monaghan 1992)"
+    particle_fields = ()
 
     @ti.func
     def volume_weight(self, j):

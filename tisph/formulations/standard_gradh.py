@@ -22,6 +22,8 @@ from .base import GatherFormulation
 @ti.data_oriented
 class StandardGradhSPH(GatherFormulation):
     name = "standard-gradh"
+    description = "Density-energy SPH with grad-h terms (Springel & Hernquist 2002; Price 2012)"
+    particle_fields = (GatherFormulation.GRADH,)
 
     @ti.func
     def volume_weight(self, j):

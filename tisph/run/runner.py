@@ -70,9 +70,9 @@ class Run:
         A run stopped between outputs had its diagnostics recorded at its stopping time; the
         restarted run repeats the outputs after the last one it passed, so those records go.
         """
-        from .. import io
+        from .. import checkpoint
 
-        sim = io.simulation_from_snapshot(snapshot, config)
+        sim = checkpoint.simulation_from_snapshot(snapshot, config)
         meta = snapshot.restart["runner"]
         k_last = last_output_index(t_end, output_dt, sim.time)
         t_last = min(t_end, k_last * output_dt) if k_last else 0.0
@@ -85,7 +85,7 @@ class Run:
 class SnapshotWriter:
     """Restart snapshots of a runner's runs: DIR/snapshot_NNNN.hdf5, or DIR/<formulation>/... when
     there are several runs.  ``parameters`` (flat "section:key" values), ``code`` and ``meta`` go
-    into every file (:func:`tisph.io.write_simulation_snapshot`)."""
+    into every file (:func:`tisph.checkpoint.write_simulation_snapshot`)."""
 
     def __init__(self, directory, *, parameters: dict, code: Optional[dict] = None, meta: Optional[dict] = None):
         self.directory = Path(directory)
@@ -99,14 +99,14 @@ class SnapshotWriter:
 
     def write(self, run: Run, several: bool = False, path=None) -> Optional[Path]:
         """Write one run's snapshot; a failed write (disk full, ...) is logged and returns None."""
-        from .. import io
+        from .. import checkpoint
 
         path = Path(path) if path is not None else self.path(run, several)
         meta = dict(self.meta, formulation=run.formulation, snapshot_index=run.snapshot_index,
                     stalled=run.stalled, series=run.series)
         t0 = time.perf_counter()
         try:
-            io.write_simulation_snapshot(path, run.sim, parameters=self.parameters, code=self.code, runner=meta)
+            checkpoint.write_simulation_snapshot(path, run.sim, parameters=self.parameters, code=self.code, runner=meta)
         except (OSError, ValueError) as exc:
             log.error("could not write snapshot %s: %s", path, exc)
             return None

@@ -55,6 +55,10 @@ SPH_PARAMETERS = {
     "sph.alpha_min": Param(0.1, "floor of the switch's alpha_i (at most sph.alpha)", at_least=0.0),
     "sph.alpha_decay": Param(0.1, "the switch's decay: alpha_i relaxes over h / (alpha_decay c)", above=0.0),
     "sph.h_continuous": Param(False, "symmetrised formulations: H_i >= H_j - r_ij for every neighbour"),
+    "sph.gradient": Param("kernel", "gradient in the forces: kernel, or linear (integral approach, Garcia-Senz et al. "
+                                    "2012: exact for linear fields; docs/physics.md)"),
+    "sph.gradient_condition": Param(1e4, "with gradient = linear: a correction matrix with a larger condition "
+                                         "number falls back to the kernel gradient (counted in guards)", at_least=1.0),
     "sph.h_from": Param("formulation", "symmetrised formulations: H from the formulation's volume or the "
                                        "number density (formulation, number)"),
 }
@@ -225,8 +229,10 @@ def validate_common(scene: Scene, params: Parameters) -> None:
     if params["sph.h_continuous"] and form_cls.uses_gradh:
         raise ValueError(f"sph.h_continuous applies to the symmetrised formulations (standard, energy-seed), "
                          f"not {params['sph.formulation']!r}")
-    from tisph.simulation import H_FROM
+    from tisph.simulation import GRADIENTS, H_FROM
 
+    if params["sph.gradient"] not in GRADIENTS:
+        raise ValueError(f"unknown sph.gradient {params['sph.gradient']!r} (choose from {', '.join(GRADIENTS)})")
     if params["sph.h_from"] not in H_FROM:
         raise ValueError(f"unknown sph.h_from {params['sph.h_from']!r} (choose from {', '.join(H_FROM)})")
     if params["sph.h_from"] != "formulation" and form_cls.uses_gradh:
@@ -268,7 +274,8 @@ def sim_config(scene: Scene, params: Parameters, formulation: str):
                      h_iterate_all=sph["h_iterate_all"], fixed_h=sph["fixed_h"],
                      guard=sph["guard"], cell_fraction=sph["cell_fraction"],
                      conductivity=sph["conductivity"], alpha_switch=sph["alpha_switch"],
-                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"], h_from=sph["h_from"])
+                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"], h_from=sph["h_from"],
+                     gradient=sph["gradient"], gradient_condition=sph["gradient_condition"])
 
 
 @dataclass

@@ -13,6 +13,10 @@ VARIANTS = {
                       "standard SPH with the Price (2008) artificial conductivity, alpha_u = 1"),
     "energy-seed+hc": ("energy-seed", {"sph.h_continuous": True},
                        "the seed's equations with H continuous across contacts (sph.h_continuous)"),
+    "standard+linear": ("standard", {"sph.gradient": "linear"},
+                        "standard SPH with linearly exact (integral-approach) gradients in the forces"),
+    "energy+linear": ("energy", {"sph.gradient": "linear"},
+                      "the energy form with linearly exact (integral-approach) gradients in the forces"),
 }
 
 

@@ -57,6 +57,7 @@ class EngineKey:
     guard: bool
     track_candidates: bool
     serial: bool  # light loops serial (small runs on the CPU, tisph.backend.serial_loops)
+    gradient: str = "kernel"  # "linear": integral-approach gradients (correction_pass)
 
     @classmethod
     def of(cls, config, dim: int, n: int, track_candidates: bool = False) -> "EngineKey":
@@ -69,7 +70,8 @@ class EngineKey:
                    switch=bool(config.alpha_switch) and viscous, conducting=config.conductivity > 0.0,
                    h_continuous=bool(config.h_continuous), h_from=config.h_from,
                    fixed_h=bool(config.fixed_h), guard=bool(config.guard),
-                   track_candidates=bool(track_candidates), serial=backend.serial_loops(n))
+                   track_candidates=bool(track_candidates), serial=backend.serial_loops(n),
+                   gradient=config.gradient)
 
 
 @ti.data_oriented
@@ -92,10 +94,12 @@ class Engine:
         self.in_use = False
         form_cls = formulation_class(key.formulation)
         self.store = st = ParticleStore(self.capacity, key.dim, fields=tuple(f.name for f in form_cls.particle_fields),
-                                        curl=key.curl, alpha=key.switch)
+                                        curl=key.curl, alpha=key.switch,
+                                        linear_gradient=key.gradient == "linear")
         self.kernel = get_kernel(key.kernel, key.dim)
         # gamma, eta and the coefficients below are placeholders until configure()
-        self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h, h_from=key.h_from)
+        self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h, h_from=key.h_from,
+                             gradient=key.gradient)
         self.visc = MonaghanViscosity(st, 1.0, 3.0, key.curl, alpha_min=0.1 if key.switch else None,
                                       serial=key.serial) if key.viscous else None
         self.cond = PriceConductivity(st, 1.0) if key.conducting else None
@@ -176,6 +180,21 @@ class Engine:
         def continuous_support(i, j, dx, r):
             return st.h_next[j] - r
 
+        kernel = self.kernel
+
+        @ti.func
+        def moment_pair(i, j, dx, r):
+            """V_j x_ji x_ji^T W(r, H_i): one term of the integral approach's matrix tau_i."""
+            out = ti.Vector([0.0] * (d * d))
+            if 0.0 < r < st.h[i]:
+                w = kernel.w(r, st.h[i]) * st.m[j] / st.rho[j]
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        out[a * d + b] = w * dx[a] * dx[b]
+            return out
+
+        if self.key.gradient == "linear":
+            self._moment_gather = self.grid.make_gather(moment_pair, add)
         if self.key.h_continuous:
             self._continuity_gather = self.grid.make_gather(continuous_support, larger)
         self._density_gather = self.grid.make_gather(form.density_pair, add)
@@ -251,6 +270,38 @@ class Engine:
             st.h_next[i] = st.scratch[i]
             ti.atomic_max(residual, ti.cast(ti.abs(st.scratch[i] / st.h[i] - 1.0), ti.f64))
         return residual
+
+    @ti.kernel
+    def correction_pass(self, max_condition: ti.f64) -> ti.i32:
+        """The integral approach's correction matrices C_i = tau_i^-1, tau_i = sum_j V_j x_ji x_ji^T
+        W(r_ij, H_i) with V_j = m_j / rho_j of the density pass just done (Garcia-Senz, Cabezon &
+        Escartin 2012, eq. 8); returns the particles whose tau_i is singular or whose condition
+        number ||tau|| ||tau^-1|| / d (Frobenius norms) exceeds ``max_condition``: they keep the
+        kernel gradient this step."""
+        st = self.store
+        d = ti.static(self.key.dim)
+        fallbacks = 0
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            tot = self._moment_gather(i, ti.Vector([0.0] * (d * d)))
+            tau = ti.Matrix([[tot[a * d + b] for b in ti.static(range(d))] for a in ti.static(range(d))])
+            det = tau.determinant()
+            ok = 0
+            c = ti.Vector([0.0] * (d * d))
+            if det > 0.0:
+                inv = tau.inverse()
+                norm = ti.sqrt((tau * tau).sum())
+                norm_inv = ti.sqrt((inv * inv).sum())
+                if norm * norm_inv <= max_condition * d:
+                    ok = 1
+                    for a in ti.static(range(d)):
+                        for b in ti.static(range(d)):
+                            c[a * d + b] = inv[a, b]
+            st.corr[i] = c
+            st.corr_ok[i] = ti.cast(ok, ti.i8)
+            if ok == 0:
+                fallbacks += 1
+        return fallbacks
 
     @ti.kernel
     def force_pass(self):

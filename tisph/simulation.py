@@ -34,6 +34,7 @@ frozen, converged particles can stall the others just above h_tol; full passes t
 
 
 H_FROM = ("formulation", "number")
+GRADIENTS = ("kernel", "linear")
 """What the smoothing length follows: the formulation's own volume element (m/rho, U/q) or the
 number density n_i = sum_j Wbar_ij (symmetrised formulations)."""
 
@@ -66,6 +67,8 @@ class SimConfig:
     alpha_decay: float = 0.1  # sigma of the switch's decay time h / (sigma c)
     h_continuous: bool = False  # H_i >= H_j - r_ij for every neighbour j (symmetrised formulations)
     h_from: str = "formulation"  # what H follows: the formulation's own volume, or "number" density
+    gradient: str = "kernel"  # "linear": integral-approach (linearly exact) gradients in the forces
+    gradient_condition: float = 1e4  # a correction matrix worse conditioned than this falls back
 
     def validate(self) -> None:
         form_cls = formulation_class(self.formulation)
@@ -73,6 +76,10 @@ class SimConfig:
         if self.h_continuous and form_cls.uses_gradh:
             raise ValueError(f"h_continuous applies to the symmetrised formulations; {self.formulation!r} "
                              "sets H from its own density sum (its grad-h terms assume that)")
+        if self.gradient not in GRADIENTS:
+            raise ValueError(f"unknown gradient {self.gradient!r} (choose from {', '.join(GRADIENTS)})")
+        if not self.gradient_condition >= 1.0:
+            raise ValueError(f"gradient_condition must be >= 1, got {self.gradient_condition}")
         if self.h_from not in H_FROM:
             raise ValueError(f"unknown h_from {self.h_from!r} (choose from {', '.join(H_FROM)})")
         if self.h_from != "formulation" and form_cls.uses_gradh:
@@ -109,6 +116,7 @@ class RunStats:
     min_dt: float = math.inf
     guards: dict = field(default_factory=lambda: {g: 0 for g in GUARD_NAMES})
     guard_first: dict = field(default_factory=dict)
+    gradient_fallbacks: int = 0  # particle-steps whose correction matrix fell back to the kernel gradient
     seconds: dict = field(default_factory=lambda: {"neighbours": 0.0, "density": 0.0,
                                                    "force": 0.0, "integrate": 0.0})
 
@@ -244,6 +252,13 @@ class Simulation:
 
     def _forces(self) -> None:
         t0 = _time.perf_counter()
+        if self.config.gradient == "linear":
+            fallbacks = self.engine.correction_pass(self.config.gradient_condition)
+            if fallbacks and not self.stats.gradient_fallbacks:
+                log.warning("%d correction matrices fell back to the kernel gradient at step %d, t = %.6g",
+                            fallbacks, self.stats.steps, self.time)
+            self.stats.gradient_fallbacks += fallbacks
+            self.stats.guards["gradient_fallback"] = self.stats.gradient_fallbacks
         self.engine.force_pass()
         self.stats.seconds["force"] += _time.perf_counter() - t0
 
@@ -257,6 +272,8 @@ class Simulation:
                 if count > self.stats.guards.get(name, 0) and name not in self.stats.guard_first:
                     self.stats.guard_first[name] = {"step": self.stats.steps, "time": self.time}
                     log.warning("guard %s fired at step %d, t = %.6g", name, self.stats.steps, self.time)
+            if self.config.gradient == "linear":
+                counts["gradient_fallback"] = self.stats.gradient_fallbacks
             self.stats.guards = counts
             self._guard_total = guard_total
         self._dt_next = dt_next
@@ -403,9 +420,12 @@ class Simulation:
         self.stats.h_unconverged_steps = int(stats["h_unconverged_steps"])
         self.stats.min_dt = float(stats["min_dt"])
         self.stats.guards = {g: int(stats["guards"].get(g, 0)) for g in GUARD_NAMES}
+        if self.config.gradient == "linear":
+            self.stats.gradient_fallbacks = int(stats["guards"].get("gradient_fallback", 0))
+            self.stats.guards["gradient_fallback"] = self.stats.gradient_fallbacks
         self.stats.guard_first = dict(stats["guard_first"])
         self.integrator.guard_count.from_numpy(np.array([self.stats.guards[g] for g in GUARD_NAMES], dtype=np.int64))
-        self._guard_total = sum(self.stats.guards.values())
+        self._guard_total = sum(self.stats.guards[g] for g in GUARD_NAMES)
         self.time = float(scalars["time"])
         self._dt_next = float(scalars["dt_next"])
         self._dt_first = None if scalars["dt_first"] is None else float(scalars["dt_first"])

@@ -62,8 +62,10 @@ class SymmetrisedFormulation:
     uses_gradh = False
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
-                 curl: bool, fixed_h: bool = False, h_from: str = "formulation"):
+                 curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel"):
         self.store = store
+        # "linear": kernel gradients replaced by the integral approach's C_i x_ji W(r, H_i)
+        self.linear = gradient == "linear"
         self.fixed_h = bool(fixed_h)
         self.kernel = kernel
         self.dim = store.dim
@@ -102,13 +104,33 @@ class SymmetrisedFormulation:
         return tot[self.volume_slot]
 
     @ti.func
-    def mean_gradient(self, i, j, dx, r):
-        """grad_i Wbar_ij = (1/2)[dW/dr(r, H_i) + dW/dr(r, H_j)] x_ij / r (zero at r = 0)."""
+    def support_gradient(self, k, dx, r):
+        """grad_i W(r_ij, H_k) for k = i or j, dx = x_i - x_j: the kernel's dW/dr x_ij / r, or with
+        ``gradient = linear`` the integral approach's C_k x_ji W(r, H_k) (Garcia-Senz, Cabezon &
+        Escartin 2012, A&A 538, A9, eqs. 7 - 9; k = j enters as -(C_j x_ij W(r, H_j)), the
+        gradient particle j assigns to the pair, which keeps the pair terms antisymmetric).
+        A particle whose matrix could not be inverted (``corr_ok`` 0) keeps the kernel gradient."""
+        st = self.store
+        H = st.h[k]
         g = ti.Vector([0.0] * self.dim)
         if r > 0.0:
-            s = 0.5 * (self.kernel.dw_dr(r, self.store.h[i]) + self.kernel.dw_dr(r, self.store.h[j]))
-            g = (s * (1.0 / r)) * dx
+            g = (self.kernel.dw_dr(r, H) / r) * dx
+            if ti.static(self.linear):
+                if st.corr_ok[k] == 1:
+                    w = self.kernel.w(r, H)
+                    c = st.corr[k]
+                    for a in ti.static(range(self.dim)):
+                        row = 0.0
+                        for b in ti.static(range(self.dim)):
+                            row += c[a * self.dim + b] * dx[b]
+                        g[a] = -row * w
         return g
+
+    @ti.func
+    def mean_gradient(self, i, j, dx, r):
+        """grad_i Wbar_ij = (1/2)[grad_i W(r, H_i) + grad_i W(r, H_j)] (zero at r = 0), each from
+        :meth:`support_gradient`."""
+        return 0.5 * (self.support_gradient(i, dx, r) + self.support_gradient(j, dx, r))
 
     @ti.func
     def velocity_sums(self, out, wj, vij, g):
@@ -208,17 +230,13 @@ class GatherFormulation(SymmetrisedFormulation):
     GRADH = ParticleField("gradh", "grad-h correction factor of the force (recomputed every density pass)")
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
-                 curl: bool, fixed_h: bool = False, h_from: str = "formulation"):
+                 curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel"):
         if h_from != "formulation":
             raise ValueError(f"h_from {h_from!r}: the grad-h terms of {self.name!r} assume its own H prescription")
-        super().__init__(store, kernel, gamma, eta, curl, fixed_h)
+        super().__init__(store, kernel, gamma, eta, curl, fixed_h, gradient=gradient)
         self.extra_offset = 3 + self.ncurl
         self.density_width = 4 + self.ncurl + self.n_extra
 
-    @ti.func
-    def own_gradient(self, dx, r, H):
-        """grad_i W(r_ij, H) = dW/dr(r, H) x_ij / r (r > 0)."""
-        return self.kernel.dw_dr(r, H) / r * dx
 
     @ti.func
     def density_pair(self, i, j, dx, r):

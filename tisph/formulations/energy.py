@@ -67,8 +67,8 @@ class EnergySPH(GatherFormulation):
     def force_pair(self, i, j, dx, r, grad):
         st = self.store
         gm1 = self.gamma_minus_1()
-        gi = self.own_gradient(dx, r, st.h[i])
-        gj = self.own_gradient(dx, r, st.h[j])
+        gi = self.support_gradient(i, dx, r)
+        gj = self.support_gradient(j, dx, r)
         ui = st.up[i]
         uj = st.up[j]
         f_ij = 1.0 - st.gradh[i] / (st.m[j] * uj)

@@ -7,7 +7,7 @@ from tisph import checkpoint, io
 from tisph.formulations import FORMULATIONS
 from tisph.kernels import get_kernel
 from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState, support_radius
+from tisph.state import ParticleState
 
 from test_engine import disordered_state
 

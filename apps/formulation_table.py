@@ -178,7 +178,7 @@ def _failure(run_dir: Path):
     except OSError:
         return None
     errors = [line for line in lines if line.startswith("error: ")]
-    return "failed: " + _short(errors[-1][len("error: "):]) if errors else None
+    return "failed: " + errors[-1][len("error: "):].split(":")[0] if errors else None
 
 
 def _finished(run_dir: Path) -> bool:

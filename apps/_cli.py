@@ -173,6 +173,12 @@ def build_parser(scene: Scene, prog: Optional[str] = None) -> argparse.ArgumentP
                         help="print the particle count, memory and a rough run time, and write nothing")
     from ._gui import gui_help
 
+    parser.add_argument("--export-swift", metavar="DIR",
+                        help="write the t = 0 state, a parameter file and a README for SWIFT into DIR, and run nothing "
+                             "(docs/swift.md)")
+    parser.add_argument("--analyse", metavar="DIR",
+                        help="run nothing: compute the scene's diagnostics, errors, CSVs and plots of the SWIFT "
+                             "snapshots in DIR")
     parser.add_argument("--gui", action="store_true", help=gui_help())
     parser.add_argument("--hold", action="store_true", help="with --gui: keep the window open at the end until q")
     parser.add_argument("--version", action="version", version=f"tisph {__version__}")
@@ -510,6 +516,16 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     from ._progress import ProgressObserver
 
     check_gui(scene, params, args)
+    if getattr(args, "export_swift", None) or getattr(args, "analyse", None):
+        from ._swift import analyse_scene, export_scene
+
+        if args.export_swift and args.analyse:
+            raise BadInput("--export-swift and --analyse exclude each other")
+        if getattr(args, "restart_snapshot", None) is not None or getattr(args, "gui", False):
+            raise BadInput("--export-swift and --analyse run nothing: leave out --restart and --gui")
+        if args.export_swift:
+            return export_scene(scene, params, args.export_swift, quiet=args.quiet)
+        return analyse_scene(scene, params, args)
     wall0 = time.perf_counter()
     formulations = run_formulations(params)
     restart = getattr(args, "restart_snapshot", None)

@@ -41,7 +41,7 @@ def cli_args(name: str) -> list:
     """``--formulation F [--set key=value ...]`` for a scene run of this variant."""
     argv = ["--formulation", base(name)]
     for key, value in overrides(name).items():
-        text = str(value).lower() if isinstance(value, bool) else repr(value)
+        text = str(value).lower() if isinstance(value, bool) else (value if isinstance(value, str) else repr(value))
         argv += ["--set", f"{key}={text}"]
     return argv
 

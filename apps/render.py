@@ -94,9 +94,10 @@ def snapshot_columns(arguments) -> list:
         return [paths]
     columns = []
     for d in dirs:
-        files = sorted(d.glob("snapshot_*.hdf5"))
+        # tisph's snapshot_NNNN.hdf5, else SWIFT's <basename>_NNNN.hdf5
+        files = sorted(d.glob("snapshot_*.hdf5")) or sorted(d.glob("*_[0-9][0-9][0-9][0-9].hdf5"))
         if not files:
-            raise BadInput(f"directory {d} holds no snapshot_NNNN.hdf5 files")
+            raise BadInput(f"directory {d} holds no snapshot_NNNN.hdf5 (or SWIFT <basename>_NNNN.hdf5) files")
         columns.append(files)
     counts = {len(c) for c in columns}
     if len(counts) > 1:

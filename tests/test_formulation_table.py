@@ -64,3 +64,7 @@ def test_resume_keeps_finished_runs(quick_table):
     assert table.main(argv) == 0
     assert {p: p.stat().st_mtime_ns for p in results} == before
     assert (quick_table / "formulations.csv").read_text() == table_before
+
+
+def test_a_variant_with_a_text_value_passes_it_unquoted():
+    assert variants.cli_args("energy+linear") == ["--formulation", "energy", "--set", "sph.gradient=linear"]

@@ -445,9 +445,11 @@ def _json_scalar(obj: Any) -> Any:
     raise TypeError(f"object of type {type(obj).__name__} is not JSON serialisable")
 
 
-def _write_dataset(group: h5py.Group, name: str, data: np.ndarray, role: str, gamma: float) -> None:
-    """One particle field, chunked with the Fletcher-32 checksum, with SWIFT's unit metadata."""
-    info = _field_info(name)
+def _write_dataset(group: h5py.Group, name: str, data: np.ndarray, role: str, gamma: float,
+                   info: Optional[FieldInfo] = None) -> None:
+    """One particle field, chunked with the Fletcher-32 checksum, with SWIFT's unit metadata
+    (those of the field ``name``, or of ``info``)."""
+    info = info or _field_info(name)
     n = data.shape[0]
     options = {}
     if n > 0:

@@ -1,0 +1,139 @@
+"""--export-swift and --analyse: a scene handed to SWIFT and SWIFT's files read back (tisph.swift)."""
+import json
+import shutil
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+
+from tisph import io, swift
+from tisph.apps import _cli, contact, kh, sod
+
+
+def _export(scene, tmp_path, *argv):
+    out = tmp_path / "swift"
+    assert _cli.main(scene.SCENE, list(argv) + ["--export-swift", str(out), "--quiet"]) == 0
+    return out
+
+
+def _scene_state(scene, argv):
+    params, _ = _cli.parse(scene.SCENE, list(argv))
+    return scene.SCENE.build(params), params
+
+
+def test_the_initial_conditions_open_with_h5py_and_swiftsimio_with_the_scene_state(tmp_path):
+    import swiftsimio
+
+    out = _export(kh, tmp_path, "--n", "16")
+    state, params = _scene_state(kh, ["--n", "16"])
+    path = out / "kh_ics.hdf5"
+    with h5py.File(path, "r") as f:
+        header = f["Header"].attrs
+        assert list(header["NumPart_ThisFile"]) == [state.n, 0, 0, 0, 0, 0, 0]
+        assert list(header["NumPart_Total"]) == list(header["NumPart_ThisFile"])
+        assert list(header["NumPart_Total_HighWord"]) == [0] * 7 and list(header["MassTable"]) == [0.0] * 7
+        assert header["Dimension"][0] == 2 and header["Flag_Entropy_ICs"][0] == 0
+        assert header["NumFilesPerSnapshot"][0] == 1
+        np.testing.assert_array_equal(header["BoxSize"], [1.0, 1.0, 1.0])
+        gas = f["PartType0"]
+        for name in ("Coordinates", "Velocities", "Masses", "InternalEnergy", "SmoothingLength", "ParticleIDs"):
+            assert name in gas, name
+    data = swiftsimio.load(str(path))
+    assert data.metadata.n_gas == state.n and data.metadata.dimension == 2
+    np.testing.assert_array_equal(data.gas.coordinates.value[:, :2], state.x)
+    np.testing.assert_array_equal(data.gas.velocities.value[:, :2], state.v)
+    np.testing.assert_array_equal(data.gas.masses.value, state.m)
+    np.testing.assert_array_equal(data.gas.internal_energy.value, state.u)
+    np.testing.assert_allclose(data.gas.smoothing_length.value * io.kernel_gamma("wendland_c4", 2), state.h,
+                               rtol=1e-15)
+    np.testing.assert_array_equal(data.gas.particle_ids.value, state.ids)
+
+
+def test_the_parameter_file_holds_every_key_swift_needs_with_the_scene_numerics(tmp_path):
+    out = _export(kh, tmp_path, "--n", "16", "--t-end", "1.5")
+    params = yaml.safe_load((out / "kh.yml").read_text())
+    for section, keys in swift.REQUIRED_KEYS.items():
+        for key in keys:
+            assert key in params[section], (section, key)
+    sph = params["SPH"]
+    assert sph["resolution_eta"] == pytest.approx(2 * 2.0 / io.kernel_gamma("wendland_c4", 2), rel=1e-12)
+    assert sph["CFL_condition"] == pytest.approx(0.3 / 4)
+    assert (sph["viscosity_alpha_min"], sph["viscosity_alpha_max"]) == (0.1, 0.8)  # the scene's switch
+    assert params["TimeIntegration"]["time_end"] == 1.5 and params["Snapshots"]["delta_time"] == 0.025
+    assert params["InitialConditions"] == {"file_name": "./kh_ics.hdf5", "periodic": 1}
+    readme = (out / "README.txt").read_text()
+    assert "--with-hydro=pressure-energy-monaghan --with-kernel=wendland-C4 --with-hydro-dimension=2" in readme
+    assert "swift --hydro --threads=4 kh.yml" in readme and "could not map" not in readme
+
+
+def test_options_without_a_swift_counterpart_are_named_in_one_line_each(tmp_path, caplog):
+    out = _export(sod, tmp_path, "--formulation", "standard", "--set", "sph.conductivity=1", "--set", "sod.gamma=1.3")
+    readme = (out / "README.txt").read_text()
+    assert "--with-hydro=minimal" in readme and "--with-hydro-dimension=1" in readme
+    warnings = [r.getMessage() for r in caplog.records if r.name == "tisph.swift"]
+    assert any("formulation 'standard'" in w and "'minimal'" in w for w in warnings)
+    assert any("sph.conductivity" in w for w in warnings)
+    assert any("gamma = 1.3" in w and "assumes 4/3" in w for w in warnings)
+    assert all("\n" not in w for w in warnings)
+
+
+def test_the_analysis_of_the_exported_state_gives_tisph_own_t0_diagnostics(tmp_path):
+    out = _export(kh, tmp_path, "--n", "16")
+    assert _cli.main(kh.SCENE, ["--n", "16", "--analyse", str(out), "--out", str(tmp_path / "an"), "--quiet"]) == 0
+    assert _cli.main(kh.SCENE, ["--n", "16", "--t-end", "0.025", "--no-frames", "--quiet",
+                                "--out", str(tmp_path / "run")]) == 0
+    analysed = (tmp_path / "an" / "amplitude.csv").read_text().splitlines()
+    own = (tmp_path / "run" / "amplitude.csv").read_text().splitlines()
+    assert analysed[0] == "t,swift" and analysed[1] == own[1]  # M(0) to the last digit written
+    summary = json.loads((tmp_path / "an" / "summary.json").read_text())
+    assert summary["analysed"] == str(out) and summary["amplitude"]["swift"][0] > 0
+
+
+def test_a_1d_scene_analysis_matches_its_own_errors_and_swift_snapshots_are_read(tmp_path):
+    """The contact's errors of the exported state equal tisph's at t = 0; a snapshot in SWIFT's own
+    output layout (a tisph snapshot without tisph's extras) is read as the same state."""
+    import tisph
+
+    out = _export(contact, tmp_path, "--n", "50")
+    assert _cli.main(contact.SCENE, ["--n", "50", "--analyse", str(out), "--out", str(tmp_path / "an"), "--quiet"]) == 0
+    analysed = json.loads((tmp_path / "an" / "summary.json").read_text())["errors"]
+    with tisph.scene("contact", n=50) as run:
+        assert analysed == run.errors()["energy"]
+        snap = run.write_snapshot(tmp_path / "snap.hdf5")
+        state = run.simulations["energy"].state()
+    foreign = tmp_path / "foreign" / "contact_0000.hdf5"
+    foreign.parent.mkdir()
+    shutil.copy(snap, foreign)
+    with h5py.File(foreign, "a") as f:  # what SWIFT itself writes has none of these
+        del f["PartType0/KernelSupportRadii"], f["TisphRestart"]
+        del f["HydroScheme"].attrs["tisph scheme (JSON)"]
+    read = swift.read_state(foreign)
+    np.testing.assert_array_equal(read.x, state.x)
+    np.testing.assert_allclose(read.h, state.h, rtol=1e-14)
+    assert swift.snapshot_paths(foreign.parent) == [foreign]
+
+
+def test_bad_requests_are_one_line_errors(tmp_path, capsys):
+    assert _cli.main(kh.SCENE, ["--compare", "--export-swift", str(tmp_path / "x")]) == 2
+    assert "exports one formulation" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert _cli.main(kh.SCENE, ["--analyse", str(tmp_path / "empty")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --analyse:") and "holds no SWIFT snapshot" in err and "\n" not in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_the_render_app_draws_snapshots_in_swift_own_layout(tmp_path):
+    import tisph
+    from tisph.apps import render
+
+    folder = tmp_path / "swift_run"
+    folder.mkdir()
+    with tisph.scene("kh", n=16) as run:
+        run.write_snapshot(folder / "kh_0000.hdf5")
+    with h5py.File(folder / "kh_0000.hdf5", "a") as f:
+        del f["PartType0/KernelSupportRadii"], f["TisphRestart"]
+        del f["HydroScheme"].attrs["tisph scheme (JSON)"]
+    assert render.main([str(folder), "--resolution", "32", "--quiet", "--out", str(tmp_path / "frames")]) == 0
+    assert len(list((tmp_path / "frames").rglob("frame_*.png"))) == 1

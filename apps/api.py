@@ -9,6 +9,7 @@
     image = run.render("density", 256)     # (height, width) float64 array, 2D and 3D scenes
     arrays = run.fields()                  # x, v, m, u, h, ids, rho, P (and q) in particle-id order
     run.write_snapshot("kh.hdf5")          # a restart file, as the command line writes
+    run.export_swift("swift_kh")           # initial conditions and parameters for SWIFT
     later = tisph.restart("kh", "kh.hdf5")  # continues it bit for bit
 
 A :class:`SceneRun` takes the scene's parameters (``--help`` lists them) from the same table as
@@ -150,6 +151,21 @@ class SceneRun:
         if written is None:
             raise OSError(f"could not write snapshot {path}")
         return written
+
+    def export_swift(self, directory) -> object:
+        """The scene's t = 0 state and numerics for SWIFT, as ``--export-swift DIR`` writes them
+        (:func:`tisph.swift.export`; one formulation); returns what was written, with the
+        lines of what could not be mapped in ``.warnings``."""
+        from tisph import swift
+
+        from ._swift import _start_state
+
+        if self.params["run.compare"]:
+            raise ValueError("export_swift exports one formulation: build the run without compare")
+        state, config = _start_state(self.scene, self.params)
+        return swift.export(directory, name=self.scene.name, state=state, config=config,
+                            t_end=self.params["run.t_end"], output_dt=self.params["run.output_dt"],
+                            snapshot_dt=self.params["run.snapshot_dt"] if self.params["run.snapshots"] else 0.0)
 
     def close(self) -> None:
         """Give the engines back (done on garbage collection anyway) and remove the scratch directory."""

@@ -137,3 +137,16 @@ def test_the_render_app_draws_snapshots_in_swift_own_layout(tmp_path):
         del f["HydroScheme"].attrs["tisph scheme (JSON)"]
     assert render.main([str(folder), "--resolution", "32", "--quiet", "--out", str(tmp_path / "frames")]) == 0
     assert len(list((tmp_path / "frames").rglob("frame_*.png"))) == 1
+
+
+def test_the_python_api_exports_what_the_command_line_does(tmp_path):
+    import tisph
+
+    cli = _export(kh, tmp_path, "--n", "16")
+    with tisph.scene("kh", n=16) as run:
+        written = run.export_swift(tmp_path / "api")
+    assert written.warnings == []
+    assert (tmp_path / "api" / "kh.yml").read_text() == (cli / "kh.yml").read_text()
+    with h5py.File(written.ics, "r") as a, h5py.File(cli / "kh_ics.hdf5", "r") as b:
+        for name in ("Coordinates", "Velocities", "Masses", "InternalEnergy", "SmoothingLength", "ParticleIDs"):
+            np.testing.assert_array_equal(a["PartType0"][name][...], b["PartType0"][name][...])

@@ -59,6 +59,8 @@ SPH_PARAMETERS = {
                                     "2012: exact for linear fields; docs/physics.md)"),
     "sph.gradient_condition": Param(1e4, "with gradient = linear: a correction matrix with a larger condition "
                                          "number falls back to the kernel gradient (counted in guards)", at_least=1.0),
+    "sph.reconstruct": Param("none", "viscosity and conductivity on values reconstructed linearly to each pair's "
+                                     "midpoint with a van Leer limiter (none, linear; docs/physics.md)"),
     "sph.h_from": Param("formulation", "symmetrised formulations: H from the formulation's volume or the "
                                        "number density (formulation, number)"),
 }
@@ -235,10 +237,13 @@ def validate_common(scene: Scene, params: Parameters) -> None:
     if params["sph.h_continuous"] and form_cls.uses_gradh:
         raise ValueError(f"sph.h_continuous applies to the symmetrised formulations (standard, energy-seed), "
                          f"not {params['sph.formulation']!r}")
-    from tisph.simulation import GRADIENTS, H_FROM
+    from tisph.simulation import GRADIENTS, H_FROM, RECONSTRUCTIONS
 
     if params["sph.gradient"] not in GRADIENTS:
         raise ValueError(f"unknown sph.gradient {params['sph.gradient']!r} (choose from {', '.join(GRADIENTS)})")
+    if params["sph.reconstruct"] not in RECONSTRUCTIONS:
+        raise ValueError(f"unknown sph.reconstruct {params['sph.reconstruct']!r} "
+                         f"(choose from {', '.join(RECONSTRUCTIONS)})")
     if params["sph.h_from"] not in H_FROM:
         raise ValueError(f"unknown sph.h_from {params['sph.h_from']!r} (choose from {', '.join(H_FROM)})")
     if params["sph.h_from"] != "formulation" and form_cls.uses_gradh:
@@ -281,7 +286,8 @@ def sim_config(scene: Scene, params: Parameters, formulation: str):
                      guard=sph["guard"], cell_fraction=sph["cell_fraction"],
                      conductivity=sph["conductivity"], alpha_switch=sph["alpha_switch"],
                      alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"], h_from=sph["h_from"],
-                     gradient=sph["gradient"], gradient_condition=sph["gradient_condition"])
+                     gradient=sph["gradient"], gradient_condition=sph["gradient_condition"],
+                     reconstruct=sph["reconstruct"])
 
 
 @dataclass

@@ -17,6 +17,14 @@ VARIANTS = {
                         "standard SPH with linearly exact (integral-approach) gradients in the forces"),
     "energy+linear": ("energy", {"sph.gradient": "linear"},
                       "the energy form with linearly exact (integral-approach) gradients in the forces"),
+    "standard+rec": ("standard", {"sph.reconstruct": "linear"},
+                     "standard SPH with viscosity on velocities reconstructed to pair midpoints"),
+    "energy+rec": ("energy", {"sph.reconstruct": "linear"},
+                   "the energy form with viscosity on velocities reconstructed to pair midpoints"),
+    "standard+linear+rec": ("standard", {"sph.gradient": "linear", "sph.reconstruct": "linear"},
+                            "standard SPH with linearly exact gradients and reconstructed viscosity"),
+    "energy+linear+rec": ("energy", {"sph.gradient": "linear", "sph.reconstruct": "linear"},
+                          "the energy form with linearly exact gradients and reconstructed viscosity"),
 }
 
 

@@ -35,10 +35,10 @@ class PriceConductivity:
         self.store.set_constants(alpha_u=self.alpha_u)
 
     @ti.func
-    def pair(self, i, j, dx, r, grad):
-        """du_i/dt contribution of j (r > 0); ``grad`` = grad_i Wbar_ij."""
+    def pair(self, i, j, dx, r, grad, du):
+        """du_i/dt contribution of j (r > 0); ``grad`` = grad_i Wbar_ij, ``du`` = u_i - u_j (or the
+        difference of the values reconstructed to the pair's midpoint, ``sph.reconstruct``)."""
         st = self.store
         rho_ij = 0.5 * (st.rho[i] + st.rho[j])
         vsig = ti.sqrt(ti.abs(st.P[i] - st.P[j]) / rho_ij)
-        return (st.constant("alpha_u") * st.m[j] / rho_ij * vsig * (st.up[i] - st.up[j])
-                * grad.dot(dx) / r)
+        return st.constant("alpha_u") * st.m[j] / rho_ij * vsig * du * grad.dot(dx) / r

@@ -58,6 +58,7 @@ class EngineKey:
     track_candidates: bool
     serial: bool  # light loops serial (small runs on the CPU, tisph.backend.serial_loops)
     gradient: str = "kernel"  # "linear": integral-approach gradients (correction_pass)
+    reconstruct: str = "none"  # "linear": viscosity and conductivity on values reconstructed to pair midpoints
 
     @classmethod
     def of(cls, config, dim: int, n: int, track_candidates: bool = False) -> "EngineKey":
@@ -71,7 +72,7 @@ class EngineKey:
                    h_continuous=bool(config.h_continuous), h_from=config.h_from,
                    fixed_h=bool(config.fixed_h), guard=bool(config.guard),
                    track_candidates=bool(track_candidates), serial=backend.serial_loops(n),
-                   gradient=config.gradient)
+                   gradient=config.gradient, reconstruct=config.reconstruct)
 
 
 @ti.data_oriented
@@ -95,7 +96,8 @@ class Engine:
         form_cls = formulation_class(key.formulation)
         self.store = st = ParticleStore(self.capacity, key.dim, fields=tuple(f.name for f in form_cls.particle_fields),
                                         curl=key.curl, alpha=key.switch,
-                                        linear_gradient=key.gradient == "linear")
+                                        linear_gradient=key.gradient == "linear",
+                                        reconstruct=key.reconstruct == "linear")
         self.kernel = get_kernel(key.kernel, key.dim)
         # gamma, eta and the coefficients below are placeholders until configure()
         self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h, h_from=key.h_from,
@@ -164,12 +166,18 @@ class Engine:
                 w_neg = ti.min(w, 0.0)
                 out[d + 1] = c_i + c_j - st.constant("beta") * w_neg
                 if ti.static(viscous):
-                    if w < 0.0:
-                        vij = visc.pair(i, j, dx, r, grad, c_i, c_j, w)
+                    w_visc = w
+                    if ti.static(reconstruct):
+                        w_visc = w - 0.5 * limited_sum(project(st.gradv[i], dx, r), project(st.gradv[j], dx, r))
+                    if w_visc < 0.0:
+                        vij = visc.pair(i, j, dx, r, grad, c_i, c_j, w_visc)
                         for k in ti.static(range(d + 1)):
                             out[k] += vij[k]
                 if ti.static(conducting):
-                    out[d] += cond.pair(i, j, dx, r, grad)
+                    du = st.up[i] - st.up[j]
+                    if ti.static(reconstruct):
+                        du -= 0.5 * limited_sum(st.gradu[i].dot(dx), st.gradu[j].dot(dx))
+                    out[d] += cond.pair(i, j, dx, r, grad, du)
             return out
 
         @ti.func
@@ -181,6 +189,57 @@ class Engine:
             return st.h_next[j] - r
 
         kernel = self.kernel
+        reconstruct = self.key.reconstruct == "linear"
+
+        @ti.func
+        def project(gradient, dx, r):
+            """(grad v . x_ij) . x_ij / r: the change of the pair's radial velocity over x_ij."""
+            change = 0.0
+            for a in ti.static(range(d)):
+                row = 0.0
+                for b in ti.static(range(d)):
+                    row += gradient[a * d + b] * dx[b]
+                change += row * dx[a]
+            return change / r
+
+        @ti.func
+        def limited_sum(s_i, s_j):
+            """Phi (s_i + s_j) with the van Leer (1974) limiter Phi = 4 q / (1 + q)^2, q = s_i / s_j
+            (0 where the two slopes disagree in sign): the slopes' share of the jump between the
+            particles that the reconstruction removes (Frontiere, Raskin & Owen 2017, sec. 2.3)."""
+            result = 0.0
+            if s_i * s_j > 0.0:
+                q = s_i / s_j
+                result = 4.0 * q / ((1.0 + q) * (1.0 + q)) * (s_i + s_j)
+            return result
+
+        @ti.func
+        def ia_gradient(i, dx, r):
+            """grad_i W(r_ij, H_i) of the integral approach, C_i x_ji W(r, H_i) (the kernel's where
+            C_i could not be inverted)."""
+            g = (kernel.dw_dr(r, st.h[i]) / r) * dx
+            if st.corr_ok[i] == 1:
+                w = kernel.w(r, st.h[i])
+                c = st.corr[i]
+                for a in ti.static(range(d)):
+                    row = 0.0
+                    for b in ti.static(range(d)):
+                        row += c[a * d + b] * dx[b]
+                    g[a] = -row * w
+            return g
+
+        @ti.func
+        def slope_pair(i, j, dx, r):
+            """V_j (v_j - v_i) (x) G_ij and V_j (u_j - u_i) G_ij: one term of the slope estimates."""
+            out = ti.Vector([0.0] * (d * d + d))
+            if 0.0 < r < st.h[i]:
+                g = ia_gradient(i, dx, r) * (st.m[j] / st.rho[j])
+                dv = st.vp[j] - st.vp[i]
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        out[a * d + b] = dv[a] * g[b]
+                    out[d * d + a] = (st.up[j] - st.up[i]) * g[a]
+            return out
 
         @ti.func
         def moment_pair(i, j, dx, r):
@@ -193,8 +252,10 @@ class Engine:
                         out[a * d + b] = w * dx[a] * dx[b]
             return out
 
-        if self.key.gradient == "linear":
+        if self.key.gradient == "linear" or reconstruct:
             self._moment_gather = self.grid.make_gather(moment_pair, add)
+        if reconstruct:
+            self._slope_gather = self.grid.make_gather(slope_pair, add)
         if self.key.h_continuous:
             self._continuity_gather = self.grid.make_gather(continuous_support, larger)
         self._density_gather = self.grid.make_gather(form.density_pair, add)
@@ -302,6 +363,24 @@ class Engine:
             if ok == 0:
                 fallbacks += 1
         return fallbacks
+
+    @ti.kernel
+    def slope_pass(self):
+        """The slopes of the reconstruction, grad v_i and grad u_i = sum_j V_j (f_j - f_i) G_ij with
+        the integral approach's G_ij (exact for linear fields; :meth:`correction_pass` first)."""
+        st = self.store
+        d = ti.static(self.key.dim)
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            tot = self._slope_gather(i, ti.Vector([0.0] * (d * d + d)))
+            gv = ti.Vector([0.0] * (d * d))
+            gu = ti.Vector([0.0] * d)
+            for k in ti.static(range(d * d)):
+                gv[k] = tot[k]
+            for k in ti.static(range(d)):
+                gu[k] = tot[d * d + k]
+            st.gradv[i] = gv
+            st.gradu[i] = gu
 
     @ti.kernel
     def force_pass(self):

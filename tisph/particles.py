@@ -9,7 +9,8 @@ are allocated only when the run needs them:
 * ``curl`` and ``balsara`` only when the Balsara (1995) switch is on (2D/3D);
 * ``alpha`` (per-particle viscosity parameter) only with the Morris & Monaghan (1997) switch;
 * ``corr`` and ``corr_ok`` (the correction matrix of linearly exact gradients) only with
-  ``sph.gradient = linear``;
+  ``sph.gradient = linear`` or ``sph.reconstruct = linear``, ``gradv`` and ``gradu`` (the slopes
+  of the reconstruction) only with the latter;
 * the formulation's own fields, as it declares them (``fields``: ``q`` for the energy forms,
   ``gradh`` for the grad-h forms; tisph.formulations.base.ParticleField).
 """
@@ -43,7 +44,7 @@ class ParticleStore:
     """
 
     def __init__(self, n: int, dim: int, *, fields: tuple = (), curl: bool = False, alpha: bool = False,
-                 linear_gradient: bool = False, capacity: int = 0):
+                 linear_gradient: bool = False, reconstruct: bool = False, capacity: int = 0):
         if n <= 0:
             raise ValueError(f"a store needs at least one particle, got {n}")
         if dim not in (1, 2, 3):
@@ -84,8 +85,11 @@ class ParticleStore:
         self.balsara = ti.field(real, n) if curl else None
         self.alpha = ti.field(real, n) if alpha else None
         # the integral-approach correction matrix C_i (d x d, row-major) and whether it is usable
-        self.corr = ti.Vector.field(dim * dim, real, n) if linear_gradient else None
-        self.corr_ok = ti.field(ti.i8, n) if linear_gradient else None
+        self.corr = ti.Vector.field(dim * dim, real, n) if linear_gradient or reconstruct else None
+        self.corr_ok = ti.field(ti.i8, n) if linear_gradient or reconstruct else None
+        # slopes for the reconstruction to pair midpoints: grad v (row-major d x d) and grad u
+        self.gradv = ti.Vector.field(dim * dim, real, n) if reconstruct else None
+        self.gradu = ti.Vector.field(dim, real, n) if reconstruct else None
         # the formulation's own per-particle fields (tisph.formulations.base.ParticleField)
         self.extra_fields = tuple(fields)
         for name in self.extra_fields:

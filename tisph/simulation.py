@@ -35,6 +35,7 @@ frozen, converged particles can stall the others just above h_tol; full passes t
 
 H_FROM = ("formulation", "number")
 GRADIENTS = ("kernel", "linear")
+RECONSTRUCTIONS = ("none", "linear")
 """What the smoothing length follows: the formulation's own volume element (m/rho, U/q) or the
 number density n_i = sum_j Wbar_ij (symmetrised formulations)."""
 
@@ -69,6 +70,7 @@ class SimConfig:
     h_from: str = "formulation"  # what H follows: the formulation's own volume, or "number" density
     gradient: str = "kernel"  # "linear": integral-approach (linearly exact) gradients in the forces
     gradient_condition: float = 1e4  # a correction matrix worse conditioned than this falls back
+    reconstruct: str = "none"  # "linear": viscosity and conductivity on values reconstructed to pair midpoints
 
     def validate(self) -> None:
         form_cls = formulation_class(self.formulation)
@@ -78,6 +80,8 @@ class SimConfig:
                              "sets H from its own density sum (its grad-h terms assume that)")
         if self.gradient not in GRADIENTS:
             raise ValueError(f"unknown gradient {self.gradient!r} (choose from {', '.join(GRADIENTS)})")
+        if self.reconstruct not in RECONSTRUCTIONS:
+            raise ValueError(f"unknown reconstruct {self.reconstruct!r} (choose from {', '.join(RECONSTRUCTIONS)})")
         if not self.gradient_condition >= 1.0:
             raise ValueError(f"gradient_condition must be >= 1, got {self.gradient_condition}")
         if self.h_from not in H_FROM:
@@ -252,13 +256,15 @@ class Simulation:
 
     def _forces(self) -> None:
         t0 = _time.perf_counter()
-        if self.config.gradient == "linear":
+        if self.config.gradient == "linear" or self.config.reconstruct == "linear":
             fallbacks = self.engine.correction_pass(self.config.gradient_condition)
             if fallbacks and not self.stats.gradient_fallbacks:
                 log.warning("%d correction matrices fell back to the kernel gradient at step %d, t = %.6g",
                             fallbacks, self.stats.steps, self.time)
             self.stats.gradient_fallbacks += fallbacks
             self.stats.guards["gradient_fallback"] = self.stats.gradient_fallbacks
+        if self.config.reconstruct == "linear":
+            self.engine.slope_pass()
         self.engine.force_pass()
         self.stats.seconds["force"] += _time.perf_counter() - t0
 
@@ -272,7 +278,7 @@ class Simulation:
                 if count > self.stats.guards.get(name, 0) and name not in self.stats.guard_first:
                     self.stats.guard_first[name] = {"step": self.stats.steps, "time": self.time}
                     log.warning("guard %s fired at step %d, t = %.6g", name, self.stats.steps, self.time)
-            if self.config.gradient == "linear":
+            if self.config.gradient == "linear" or self.config.reconstruct == "linear":
                 counts["gradient_fallback"] = self.stats.gradient_fallbacks
             self.stats.guards = counts
             self._guard_total = guard_total
@@ -420,7 +426,7 @@ class Simulation:
         self.stats.h_unconverged_steps = int(stats["h_unconverged_steps"])
         self.stats.min_dt = float(stats["min_dt"])
         self.stats.guards = {g: int(stats["guards"].get(g, 0)) for g in GUARD_NAMES}
-        if self.config.gradient == "linear":
+        if self.config.gradient == "linear" or self.config.reconstruct == "linear":
             self.stats.gradient_fallbacks = int(stats["guards"].get("gradient_fallback", 0))
             self.stats.guards["gradient_fallback"] = self.stats.gradient_fallbacks
         self.stats.guard_first = dict(stats["guard_first"])

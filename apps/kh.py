@@ -125,6 +125,7 @@ def amplitude_errors(times, amplitudes, params, reference=None) -> dict:
     errors = {}
     m15 = amplitude_at(times, amplitudes, REFERENCE_TIME)
     if m15 is not None:
+        errors[f"M_{time_key(REFERENCE_TIME)}"] = m15  # the figure itself (the sharp variant has no reference)
         errors[f"rel_error_M_{time_key(REFERENCE_TIME)}"] = relative_error(m15, MCNALLY_REFERENCE_M15)
     if reference is not None:
         ref_t, ref_m = reference

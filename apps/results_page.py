@@ -45,18 +45,23 @@ def _cell(text: str) -> str:
     return f"{value:.3g}" if value is not None else (text or "-")
 
 
-def _missing(what: str, path: Path, command: str) -> list:
-    return [f"*No {what} found at `{path}`; `{command}` writes it.*", ""]
+def _heading(title: str, how: str, path: Path, what: str, command: str) -> tuple:
+    """(the section's first lines, whether its input ``path`` exists; if not, the lines say so)."""
+    lines = [f"## {title}", "", how, ""]
+    if path.exists():
+        return lines, True
+    return lines + [f"*No {what} found at `{path}`; `{command}` writes it.*", ""], False
 
 
 def formulation_section(directory: Path) -> list:
-    lines = ["## Every formulation on the contact cases", "",
-             "`python -m tisph.apps.formulation_table --out docs/results` (about 10 minutes on 2 cores); "
-             "[formulations.md](formulations.md) has the variants' definitions, "
-             "[../energy-form.md](../energy-form.md) the analysis.", ""]
     path = directory / "formulations.csv"
-    if not path.exists():
-        return lines + _missing("formulation table", path, "python -m tisph.apps.formulation_table")
+    lines, found = _heading("Every formulation on the contact cases",
+                            "`python -m tisph.apps.formulation_table --out docs/results` (about 10 minutes on 2 "
+                            "cores); [formulations.md](formulations.md) has the variants' definitions, "
+                            "[../energy-form.md](../energy-form.md) the analysis.",
+                            path, "formulation table", "python -m tisph.apps.formulation_table")
+    if not found:
+        return lines
     rows = _rows(path)
     columns = list(rows[0])
     lines += ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
@@ -65,13 +70,14 @@ def formulation_section(directory: Path) -> list:
 
 
 def report_section(directory: Path, page_dir: Path) -> list:
-    lines = ["## Error against run time", "",
-             "`python -m tisph.apps.report --out docs/results/report` (about 6 minutes on 2 cores); the full "
-             "tables are in [report/report.md](report/report.md).  The finest rung of every scene and "
-             "formulation (step time: stepping alone, compilation excluded):", ""]
     path = directory / "report.csv"
-    if not path.exists():
-        return lines + _missing("report", path, "python -m tisph.apps.report")
+    lines, found = _heading("Error against run time",
+                            "`python -m tisph.apps.report --out docs/results/report` (about 6 minutes on 2 cores); "
+                            "the full tables are in [report/report.md](report/report.md).  The finest rung of every "
+                            "scene and formulation (step time: stepping alone, compilation excluded):",
+                            path, "report", "python -m tisph.apps.report")
+    if not found:
+        return lines
     rows = _rows(path)
     finest = {}
     for r in rows:
@@ -93,13 +99,14 @@ def report_section(directory: Path, page_dir: Path) -> list:
 
 
 def stability_section(directory: Path) -> list:
-    lines = ["## Stability suite", "",
-             "`python -m tisph.apps.stability --out docs/results/stability` (about 10 minutes on 2 cores); "
-             "[stability/stability.md](stability/stability.md) has every row (steps, smallest dt, drifts, guards).  "
-             "Each cell: the error where the run finished, else why it stopped.", ""]
     path = directory / "stability.csv"
-    if not path.exists():
-        return lines + _missing("stability suite", path, "python -m tisph.apps.stability")
+    lines, found = _heading("Stability suite",
+                            "`python -m tisph.apps.stability --out docs/results/stability` (about 10 minutes on 2 "
+                            "cores); [stability/stability.md](stability/stability.md) has every row (steps, smallest "
+                            "dt, drifts, guards).  Each cell: the error where the run finished, else why it stopped.",
+                            path, "stability suite", "python -m tisph.apps.stability")
+    if not found:
+        return lines
     rows = _rows(path)
     cases = list(dict.fromkeys(r["case"] for r in rows))
     formulations = list(dict.fromkeys(r["formulation"] for r in rows))
@@ -123,12 +130,13 @@ def stability_section(directory: Path) -> list:
 
 
 def benchmark_section(path: Path) -> list:
-    lines = ["## Engine speed", "",
-             f"`python benchmarks/bench_engine.py --csv {path}` (about 15 minutes on 2 cores; "
-             "[../../benchmarks/README.md](../../benchmarks/README.md) says what each column measures).  "
-             "Median microseconds per particle-step and bytes per particle of the particle ladder:", ""]
-    if not path.exists():
-        return lines + _missing("engine benchmark", path, "python benchmarks/bench_engine.py")
+    lines, found = _heading("Engine speed",
+                            f"`python benchmarks/bench_engine.py --csv {path}` (about 15 minutes on 2 cores; "
+                            "[../../benchmarks/README.md](../../benchmarks/README.md) says what each column "
+                            "measures).  Median microseconds per particle-step and bytes per particle of the "
+                            "particle ladder:", path, "engine benchmark", "python benchmarks/bench_engine.py")
+    if not found:
+        return lines
     rows = [r for r in _rows(path) if r.get("label") == "ladder"]
     lines += ["| scene | particles | formulation | kernel | threads | us / particle-step | bytes / particle |",
               "|---|---:|---|---|---:|---:|---:|"]

@@ -68,6 +68,7 @@ def test_error_figures_against_0148_and_a_reference_curve():
     values = [0.01, 0.02, 0.05, 0.111, 0.2]
     ref = (np.array([0.0, 1.0, 2.0]), np.array([0.01, 0.04, 0.16]))
     errors = kh.amplitude_errors(times, values, params, ref)
+    assert errors["M_t1.5"] == pytest.approx(0.111, rel=1e-12)
     assert errors["rel_error_M_t1.5"] == pytest.approx(0.25, rel=1e-12)  # 0.111 / 0.148 = 0.75
     assert errors["ref_rel_error_M_t1"] == pytest.approx(0.25, rel=1e-12)
     assert errors["ref_rel_error_M_t1.5"] == pytest.approx(0.111 / 0.08 - 1.0, rel=1e-12)

@@ -50,10 +50,25 @@ def test_the_initial_conditions_open_with_h5py_and_swiftsimio_with_the_scene_sta
     np.testing.assert_array_equal(data.gas.particle_ids.value, state.ids)
 
 
+#: The keys SWIFT 1.0.0 requires of a non-cosmological hydro run: the entries of its
+#: examples/parameter_example.yml not marked "(Optional)" in the sections such a run reads.
+SWIFT_REQUIRES = {
+    "MetaData": ("run_name",),
+    "InternalUnitSystem": ("UnitMass_in_cgs", "UnitLength_in_cgs", "UnitVelocity_in_cgs", "UnitCurrent_in_cgs",
+                           "UnitTemp_in_cgs"),
+    "TimeIntegration": ("time_begin", "time_end", "dt_min", "dt_max"),
+    "Snapshots": ("basename", "time_first", "delta_time"),
+    "Statistics": ("delta_time",),
+    "SPH": ("resolution_eta", "CFL_condition"),
+    "InitialConditions": ("file_name", "periodic"),
+}
+
+
 def test_the_parameter_file_holds_every_key_swift_needs_with_the_scene_numerics(tmp_path):
     out = _export(kh, tmp_path, "--n", "16", "--t-end", "1.5")
     params = yaml.safe_load((out / "kh.yml").read_text())
-    for section, keys in swift.REQUIRED_KEYS.items():
+    assert swift.REQUIRED_KEYS == SWIFT_REQUIRES
+    for section, keys in SWIFT_REQUIRES.items():
         for key in keys:
             assert key in params[section], (section, key)
     sph = params["SPH"]
@@ -64,7 +79,10 @@ def test_the_parameter_file_holds_every_key_swift_needs_with_the_scene_numerics(
     assert params["InitialConditions"] == {"file_name": "./kh_ics.hdf5", "periodic": 1}
     readme = (out / "README.txt").read_text()
     assert "--with-hydro=pressure-energy-monaghan --with-kernel=wendland-C4 --with-hydro-dimension=2" in readme
-    assert "swift --hydro --threads=4 kh.yml" in readme and "could not map" not in readme
+    assert "swift --hydro --threads=4 kh.yml" in readme
+    # the one KH setting SWIFT has no counterpart for: the scene's linearly exact gradients
+    assert readme.split("could not map:")[1].split() == ["-", "sph.gradient", "=", "linear:", "SWIFT's", "SPH",
+                                                          "schemes", "use", "kernel", "gradients"]
 
 
 def test_options_without_a_swift_counterpart_are_named_in_one_line_each(tmp_path, caplog):
@@ -145,7 +163,7 @@ def test_the_python_api_exports_what_the_command_line_does(tmp_path):
     cli = _export(kh, tmp_path, "--n", "16")
     with tisph.scene("kh", n=16) as run:
         written = run.export_swift(tmp_path / "api")
-    assert written.warnings == []
+    assert written.warnings == ["sph.gradient = linear: SWIFT's SPH schemes use kernel gradients"]
     assert (tmp_path / "api" / "kh.yml").read_text() == (cli / "kh.yml").read_text()
     with h5py.File(written.ics, "r") as a, h5py.File(cli / "kh_ics.hdf5", "r") as b:
         for name in ("Coordinates", "Velocities", "Masses", "InternalEnergy", "SmoothingLength", "ParticleIDs"):

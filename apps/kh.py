@@ -28,7 +28,8 @@ initial state and shows them side by side.
 
 Numerics chosen for this scene (KH is unforgiving of particle noise, McNally et al. 2012):
 Wendland C4 kernel at eta = 2.0 (H = 2 eta V^(1/2), mean neighbour number 4 pi eta^2 = 50),
-linearly exact gradients (``sph.gradient = linear``, Garcia-Senz et al. 2012), the
+linearly exact gradients (``sph.gradient = linear``, Garcia-Senz et al. 2012) and viscosity
+on velocities reconstructed to pair midpoints (``sph.reconstruct = linear``), the
 Morris & Monaghan (1997) viscosity switch (alpha_i between 0.1 and 0.8) times the Balsara switch,
 the hexagonal-row lattice of :mod:`tisph.ics.kh` (docs/kh.md).  The cubic spline at about 18
 neighbours gives velocity noise that swamps the 0.01 seed.
@@ -246,7 +247,7 @@ SCENE = Scene(
     defaults={
         "run.n": 64, "run.t_end": 2.0, "run.output_dt": 0.025, "run.fps": 20,
         "sph.kernel": "wendland_c4", "sph.eta": 2.0, "sph.alpha": 0.8, "sph.balsara": True,
-        "sph.alpha_switch": True, "sph.alpha_min": 0.1, "sph.gradient": "linear",
+        "sph.alpha_switch": True, "sph.alpha_min": 0.1, "sph.gradient": "linear", "sph.reconstruct": "linear",
         "kh.variant": Param("mcnally", 'initial layers: mcnally (smoothed, McNally et al. 2012) or sharp (step interfaces)'), "kh.lattice": Param("hexagonal", 'particle lattice: hexagonal or square'), "kh.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'),
         "kh.pressure": Param(2.5, 'the uniform pressure'), "kh.rho1": Param(1.0, 'density of the outer layers'), "kh.rho2": Param(2.0, 'density of the middle layer'), "kh.v1": Param(0.5, 'x velocity of the outer layers'), "kh.v2": Param(-0.5, 'x velocity of the middle layer'),
         "kh.smoothing": Param(0.025, 'width L of the smoothed interfaces (mcnally)'), "kh.amplitude": Param(0.01, 'amplitude of the seed vy = amplitude sin(4 pi x)'), "kh.sharp_seed_width": Param(0.05, 'sharp: width of the band around each interface where the seed acts'),

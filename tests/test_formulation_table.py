@@ -67,4 +67,5 @@ def test_resume_keeps_finished_runs(quick_table):
 
 
 def test_a_variant_with_a_text_value_passes_it_unquoted():
-    assert variants.cli_args("energy+linear") == ["--formulation", "energy", "--set", "sph.gradient=linear"]
+    assert variants.cli_args("energy+linear") == ["--formulation", "energy", "--set", "sph.gradient=linear",
+                                                  "--set", "sph.reconstruct=none"]

@@ -1,11 +1,11 @@
 """Results page: docs/results/index.md written from the outputs of the formulation table, the
 work-precision report, the stability suite and the engine benchmark, never by hand.
 
-    python -m tisph.apps.results_page [--formulations DIR] [--report DIR] [--stability DIR]
-        [--benchmark CSV] [--out FILE]
+    python -m tisph.apps.results_page [--formulations DIR] [--report DIR] [--kh-study DIR]
+        [--stability DIR] [--benchmark CSV] [--out FILE]
 
 Defaults are where those tools' documented runs write into the repository
-(``docs/results``, ``docs/results/report``, ``docs/results/stability``,
+(``docs/results``, ``docs/results/report``, ``docs/results/kh_study``, ``docs/results/stability``,
 ``benchmarks/results/engine_round3.csv``); a missing input is named on the page, not invented.
 Each section says which command regenerates it.
 """
@@ -21,6 +21,7 @@ from pathlib import Path
 DEFAULTS = {
     "formulations": "docs/results",
     "report": "docs/results/report",
+    "kh_study": "docs/results/kh_study",
     "stability": "docs/results/stability",
     "benchmark": "benchmarks/results/engine_round3.csv",
     "out": "docs/results/index.md",
@@ -69,13 +70,20 @@ def formulation_section(directory: Path) -> list:
     return lines + [""]
 
 
-def report_section(directory: Path, page_dir: Path) -> list:
+REPORT_HOW = ("`python -m tisph.apps.report --out docs/results/report` (about 6 minutes on 2 cores); the full "
+              "tables are in [report/report.md](report/report.md).  The finest rung of every scene and formulation "
+              "(step time: stepping alone, compilation excluded):")
+KH_STUDY_HOW = ("The KH scene's options, each combination for both formulations at n = 32, 64, 128: "
+                "`python -m tisph.apps.report --scenes kh --formulations standard+kernel,energy+kernel,"
+                "standard+linear,energy+linear,standard+kernel+rec,energy+kernel+rec,standard+linear+rec,"
+                "energy+linear+rec --rungs 32,64,128 --out docs/results/kh_study` (about 15 minutes on 2 cores; "
+                "[kh_study/report.md](kh_study/report.md), [../kh.md](../kh.md) reads it).  The finest rung:")
+
+
+def report_section(directory: Path, page_dir: Path, title: str = "Error against run time",
+                   how: str = REPORT_HOW) -> list:
     path = directory / "report.csv"
-    lines, found = _heading("Error against run time",
-                            "`python -m tisph.apps.report --out docs/results/report` (about 6 minutes on 2 cores); "
-                            "the full tables are in [report/report.md](report/report.md).  The finest rung of every "
-                            "scene and formulation (step time: stepping alone, compilation excluded):",
-                            path, "report", "python -m tisph.apps.report")
+    lines, found = _heading(title, how, path, "report", "python -m tisph.apps.report")
     if not found:
         return lines
     rows = _rows(path)
@@ -156,6 +164,7 @@ def build_page(args) -> str:
              "a 2-core machine and are noisy; ratios measured in one run are the figures to trust.", ""]
     lines += formulation_section(Path(args.formulations))
     lines += report_section(Path(args.report), out.parent)
+    lines += report_section(Path(args.kh_study), out.parent, "Kelvin-Helmholtz accuracy options", KH_STUDY_HOW)
     lines += stability_section(Path(args.stability))
     lines += benchmark_section(Path(args.benchmark))
     return "\n".join(lines).rstrip() + "\n"
@@ -165,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m tisph.apps.results_page", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     for key, default in DEFAULTS.items():
-        parser.add_argument(f"--{key}", default=default, metavar="PATH", help=f"(default: {default})")
+        parser.add_argument(f"--{key.replace('_', '-')}", default=default, metavar="PATH", help=f"(default: {default})")
     return parser
 
 

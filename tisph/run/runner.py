@@ -309,6 +309,3 @@ class Runner:
         """Give the previous SIGINT / SIGTERM handlers back (after the run's last output)."""
         if self.signals is not None:
             self.signals.__exit__()
-
-    def wall_seconds(self) -> float:
-        return time.perf_counter() - self.wall_start

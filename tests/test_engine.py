@@ -86,7 +86,11 @@ def energy_error(formulation, dt, steps):
     return abs(sim.totals()["energy"] / e0 - 1.0), sim
 
 
-@pytest.mark.parametrize("formulation", FORMULATIONS)
+#: The grad-h forms run the same check in tests/test_gradh.py, on the runs its entropy tests use.
+SYMMETRISED = [name for name, cls in FORMULATIONS.items() if not cls.uses_gradh]
+
+
+@pytest.mark.parametrize("formulation", SYMMETRISED)
 def test_energy_error_without_viscosity_is_small_and_second_order(formulation):
     """200 steps of a disordered periodic box, alpha = 0: |dE/E| shrinks ~ dt^2."""
     e_coarse, sim = energy_error(formulation, 2e-3, 200)

@@ -4,6 +4,8 @@ import math
 import numpy as np
 import pytest
 
+from tisph.formulations import FORMULATIONS
+
 from tisph.apps import contact
 from tisph.apps._cli import sim_config
 from tisph.ics.lattice import cubic_lattice
@@ -11,7 +13,7 @@ from tisph.kernels import get_kernel
 from tisph.simulation import SimConfig, Simulation
 from tisph.state import ParticleState, support_radius
 
-GRADH = ["standard-gradh", "energy"]
+GRADH = [name for name, cls in FORMULATIONS.items() if cls.uses_gradh]
 
 
 def lattice_state(dim, per_side, eta=1.2, u=1.5):

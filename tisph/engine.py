@@ -214,26 +214,11 @@ class Engine:
             return result
 
         @ti.func
-        def ia_gradient(i, dx, r):
-            """grad_i W(r_ij, H_i) of the integral approach, C_i x_ji W(r, H_i) (the kernel's where
-            C_i could not be inverted)."""
-            g = (kernel.dw_dr(r, st.h[i]) / r) * dx
-            if st.corr_ok[i] == 1:
-                w = kernel.w(r, st.h[i])
-                c = st.corr[i]
-                for a in ti.static(range(d)):
-                    row = 0.0
-                    for b in ti.static(range(d)):
-                        row += c[a * d + b] * dx[b]
-                    g[a] = -row * w
-            return g
-
-        @ti.func
         def slope_pair(i, j, dx, r):
             """V_j (v_j - v_i) (x) G_ij and V_j (u_j - u_i) G_ij: one term of the slope estimates."""
             out = ti.Vector([0.0] * (d * d + d))
             if 0.0 < r < st.h[i]:
-                g = ia_gradient(i, dx, r) * (st.m[j] / st.rho[j])
+                g = form.integral_gradient(i, dx, r) * (st.m[j] / st.rho[j])
                 dv = st.vp[j] - st.vp[i]
                 for a in ti.static(range(d)):
                     for b in ti.static(range(d)):

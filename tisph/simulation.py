@@ -72,6 +72,11 @@ class SimConfig:
     gradient_condition: float = 1e4  # a correction matrix worse conditioned than this falls back
     reconstruct: str = "none"  # "linear": viscosity and conductivity on values reconstructed to pair midpoints
 
+    @property
+    def uses_correction(self) -> bool:
+        """Whether the run needs the integral approach's correction matrices (either option)."""
+        return self.gradient == "linear" or self.reconstruct == "linear"
+
     def validate(self) -> None:
         form_cls = formulation_class(self.formulation)
         get_kernel(self.kernel, 1)
@@ -256,7 +261,7 @@ class Simulation:
 
     def _forces(self) -> None:
         t0 = _time.perf_counter()
-        if self.config.gradient == "linear" or self.config.reconstruct == "linear":
+        if self.config.uses_correction:
             fallbacks = self.engine.correction_pass(self.config.gradient_condition)
             if fallbacks and not self.stats.gradient_fallbacks:
                 log.warning("%d correction matrices fell back to the kernel gradient at step %d, t = %.6g",
@@ -278,7 +283,7 @@ class Simulation:
                 if count > self.stats.guards.get(name, 0) and name not in self.stats.guard_first:
                     self.stats.guard_first[name] = {"step": self.stats.steps, "time": self.time}
                     log.warning("guard %s fired at step %d, t = %.6g", name, self.stats.steps, self.time)
-            if self.config.gradient == "linear" or self.config.reconstruct == "linear":
+            if self.config.uses_correction:
                 counts["gradient_fallback"] = self.stats.gradient_fallbacks
             self.stats.guards = counts
             self._guard_total = guard_total
@@ -426,7 +431,7 @@ class Simulation:
         self.stats.h_unconverged_steps = int(stats["h_unconverged_steps"])
         self.stats.min_dt = float(stats["min_dt"])
         self.stats.guards = {g: int(stats["guards"].get(g, 0)) for g in GUARD_NAMES}
-        if self.config.gradient == "linear" or self.config.reconstruct == "linear":
+        if self.config.uses_correction:
             self.stats.gradient_fallbacks = int(stats["guards"].get("gradient_fallback", 0))
             self.stats.guards["gradient_fallback"] = self.stats.gradient_fallbacks
         self.stats.guard_first = dict(stats["guard_first"])

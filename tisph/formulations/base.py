@@ -104,26 +104,35 @@ class SymmetrisedFormulation:
         return tot[self.volume_slot]
 
     @ti.func
-    def support_gradient(self, k, dx, r):
-        """grad_i W(r_ij, H_k) for k = i or j, dx = x_i - x_j: the kernel's dW/dr x_ij / r, or with
-        ``gradient = linear`` the integral approach's C_k x_ji W(r, H_k) (Garcia-Senz, Cabezon &
-        Escartin 2012, A&A 538, A9, eqs. 7 - 9; k = j enters as -(C_j x_ij W(r, H_j)), the
-        gradient particle j assigns to the pair, which keeps the pair terms antisymmetric).
-        A particle whose matrix could not be inverted (``corr_ok`` 0) keeps the kernel gradient."""
+    def integral_gradient(self, k, dx, r):
+        """The integral approach's grad_i W(r_ij, H_k) = C_k x_ji W(r, H_k) (Garcia-Senz, Cabezon &
+        Escartin 2012, A&A 538, A9, eqs. 7 - 9; dx = x_i - x_j, r > 0); the kernel's dW/dr x_ij / r
+        where particle k's matrix could not be inverted (``corr_ok`` 0).  For k = j it is
+        -(C_j x_ij W(r, H_j)), the gradient particle j assigns to the pair, which keeps the pair
+        terms antisymmetric."""
         st = self.store
         H = st.h[k]
+        g = (self.kernel.dw_dr(r, H) / r) * dx
+        if st.corr_ok[k] == 1:
+            w = self.kernel.w(r, H)
+            c = st.corr[k]
+            for a in ti.static(range(self.dim)):
+                row = 0.0
+                for b in ti.static(range(self.dim)):
+                    row += c[a * self.dim + b] * dx[b]
+                g[a] = -row * w
+        return g
+
+    @ti.func
+    def support_gradient(self, k, dx, r):
+        """grad_i W(r_ij, H_k) for k = i or j, dx = x_i - x_j (zero at r = 0): the kernel's
+        dW/dr x_ij / r, or with ``gradient = linear`` :meth:`integral_gradient`."""
         g = ti.Vector([0.0] * self.dim)
         if r > 0.0:
-            g = (self.kernel.dw_dr(r, H) / r) * dx
             if ti.static(self.linear):
-                if st.corr_ok[k] == 1:
-                    w = self.kernel.w(r, H)
-                    c = st.corr[k]
-                    for a in ti.static(range(self.dim)):
-                        row = 0.0
-                        for b in ti.static(range(self.dim)):
-                            row += c[a * self.dim + b] * dx[b]
-                        g[a] = -row * w
+                g = self.integral_gradient(k, dx, r)
+            else:
+                g = (self.kernel.dw_dr(r, self.store.h[k]) / r) * dx
         return g
 
     @ti.func

@@ -80,9 +80,10 @@ def test_the_parameter_file_holds_every_key_swift_needs_with_the_scene_numerics(
     readme = (out / "README.txt").read_text()
     assert "--with-hydro=pressure-energy-monaghan --with-kernel=wendland-C4 --with-hydro-dimension=2" in readme
     assert "swift --hydro --threads=4 kh.yml" in readme
-    # the one KH setting SWIFT has no counterpart for: the scene's linearly exact gradients
-    assert readme.split("could not map:")[1].split() == ["-", "sph.gradient", "=", "linear:", "SWIFT's", "SPH",
-                                                          "schemes", "use", "kernel", "gradients"]
+    # the KH settings SWIFT has no counterpart for: the scene's linearly exact gradients and
+    # reconstructed viscosity, one line each
+    unmapped = readme.split("could not map:")[1].strip().splitlines()
+    assert [line.strip().split(":")[0] for line in unmapped] == ["- sph.gradient = linear", "- sph.reconstruct = linear"]
 
 
 def test_options_without_a_swift_counterpart_are_named_in_one_line_each(tmp_path, caplog):
@@ -163,7 +164,9 @@ def test_the_python_api_exports_what_the_command_line_does(tmp_path):
     cli = _export(kh, tmp_path, "--n", "16")
     with tisph.scene("kh", n=16) as run:
         written = run.export_swift(tmp_path / "api")
-    assert written.warnings == ["sph.gradient = linear: SWIFT's SPH schemes use kernel gradients"]
+    assert written.warnings == ["sph.gradient = linear: SWIFT's SPH schemes use kernel gradients",
+                                "sph.reconstruct = linear: SWIFT's pressure-energy-monaghan scheme applies its "
+                                "viscosity to the particles' own velocities"]
     assert (tmp_path / "api" / "kh.yml").read_text() == (cli / "kh.yml").read_text()
     with h5py.File(written.ics, "r") as a, h5py.File(cli / "kh_ics.hdf5", "r") as b:
         for name in ("Coordinates", "Velocities", "Masses", "InternalEnergy", "SmoothingLength", "ParticleIDs"):

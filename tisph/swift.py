@@ -107,8 +107,11 @@ def scheme_mapping(config, dim: int, warnings: list) -> tuple:
     if config.conductivity > 0:
         warnings.append(f"sph.conductivity = {config.conductivity:g}: SWIFT's {scheme} scheme has no artificial "
                         "conductivity (its sphenix scheme has a diffusion switch); the export leaves it out")
-    if getattr(config, "gradient", "kernel") != "kernel":
+    if config.gradient != "kernel":
         warnings.append(f"sph.gradient = {config.gradient}: SWIFT's SPH schemes use kernel gradients")
+    if config.reconstruct != "none":
+        warnings.append(f"sph.reconstruct = {config.reconstruct}: SWIFT's {scheme} scheme applies its viscosity "
+                        "to the particles' own velocities")
     if config.h_continuous or config.h_from != "formulation" or config.fixed_h:
         warnings.append("how H is set (sph.h_continuous, sph.h_from, sph.fixed_h): SWIFT solves H from its "
                         "scheme's own density; the export leaves the option out")

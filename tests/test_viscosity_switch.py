@@ -7,6 +7,7 @@ from tisph import checkpoint, io
 from tisph.apps import sod
 from tisph.apps._cli import main
 from tisph.simulation import SimConfig, Simulation
+from tisph.state import ParticleState
 
 from test_engine import lattice_state
 from test_restart import STATE_FIELDS, moving_square
@@ -35,6 +36,24 @@ def test_alpha_decays_to_alpha_min_as_the_backward_euler_update_says():
     alpha = sim.store.arrays(("alpha",))["alpha"]
     assert 0.1 < expected - 0.05 < 1.0  # decayed part of the way: the test sees the rate
     np.testing.assert_allclose(alpha, expected, rtol=1e-9)
+
+
+def test_alpha_moves_with_its_particle_when_the_grid_reorders_them():
+    """alpha_i outlives a step, so the cell sort must carry it like u and H: a store loaded in
+    shuffled order is reordered by the first sort, and each alpha_i must follow its particle."""
+    lattice = lattice_state(2, 12, u=1.5)
+    order = np.random.default_rng(3).permutation(lattice.n)
+    state = ParticleState(lattice.x[order], lattice.v[order], lattice.m[order], lattice.u[order],
+                          lattice.h[order], lattice.box, ids=lattice.ids[order])
+    config = SimConfig(formulation="energy", kernel="wendland_c2", alpha=1.5, balsara=True,
+                       alpha_switch=True, alpha_min=0.05, alpha_decay=0.2)
+    sim = Simulation(state, config)
+    ids = sim.store.arrays(("ids",))["ids"]
+    sim.store.put("alpha", 0.05 + 1e-3 * ids)
+    sim.initialise()  # sorts the particles by cell
+    after = sim.store.arrays(("ids", "alpha"))
+    assert not np.array_equal(after["ids"], ids)  # the sort did reorder them
+    np.testing.assert_array_equal(after["alpha"], 0.05 + 1e-3 * after["ids"])
 
 
 @pytest.fixture(scope="module")

@@ -106,8 +106,11 @@ class Engine:
                                       serial=key.serial) if key.viscous else None
         self.cond = PriceConductivity(st, 1.0) if key.conducting else None
         self.integrator = Leapfrog(st, guard=key.guard, serial=key.serial)
+        # every field that outlives a step moves with its particle when the grid reorders them
+        # (the switch's alpha_i included); the rest are recomputed from these every step
+        persistent = (st.u, st.up, st.m, st.h, st.h_prev) + ((st.alpha,) if st.alpha is not None else ())
         self.grid = NeighbourGrid(st, track_candidates=key.track_candidates, serial=key.serial,
-                                  carry=((st.x, st.v, st.vp), (st.u, st.up, st.m, st.h, st.h_prev), (st.ids,)))
+                                  carry=((st.x, st.v, st.vp), persistent, (st.ids,)))
         self._h_active = ti.field(ti.i8, self.capacity)  # H still moving in the current h iteration
         self.serial_pairs = backend.one_thread()  # the pair loops too, when there is one thread
         self._shared: Dict[str, object] = {}

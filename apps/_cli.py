@@ -65,8 +65,12 @@ SPH_PARAMETERS = {
                                          "viscosity acts, where a particle within a pair's supports compresses "
                                          "faster than this (-div v H / c, weighted by the compression's share of "
                                          "grad v; gone at twice it): shocks (docs/physics.md)", above=0.0),
-    "sph.h_from": Param("formulation", "symmetrised formulations: H from the formulation's volume or the "
-                                       "number density (formulation, number)"),
+    "sph.h_from": Param("formulation", "what H follows: the formulation's volume (formulation), the number "
+                                       "density (number; symmetrised formulations) or the number density with "
+                                       "phase weights, continuous across contacts (phase; the symmetrised "
+                                       "formulations and energy; docs/energy-form.md)"),
+    "sph.h_phase_max": Param(10.0, "with h_from = phase: the largest phase weight kappa_i (a particle counts "
+                                   "1 / kappa_i in the number density that sets H)", at_least=1.0),
 }
 
 RUN_PARAMETERS = {
@@ -250,9 +254,13 @@ def validate_common(scene: Scene, params: Parameters) -> None:
                          f"(choose from {', '.join(RECONSTRUCTIONS)})")
     if params["sph.h_from"] not in H_FROM:
         raise ValueError(f"unknown sph.h_from {params['sph.h_from']!r} (choose from {', '.join(H_FROM)})")
-    if params["sph.h_from"] != "formulation" and form_cls.uses_gradh:
-        raise ValueError(f"sph.h_from {params['sph.h_from']!r} applies to the symmetrised formulations "
-                         f"(standard, energy-seed), not {params['sph.formulation']!r}")
+    for name in run_formulations(params):
+        cls = formulation_class(name)
+        if params["sph.h_from"] != "formulation" and cls.uses_gradh and not (
+                params["sph.h_from"] == "phase" and cls.supports_phase):
+            raise ValueError(f"sph.h_from {params['sph.h_from']!r} applies to the symmetrised formulations "
+                             f"(standard, energy-seed){' and energy' if params['sph.h_from'] == 'phase' else ''}, "
+                             f"not {name!r}")
     if params["sph.kernel"] not in KERNEL_NAMES:
         raise ValueError(f"unknown kernel {params['sph.kernel']!r} (choose from {', '.join(KERNEL_NAMES)})")
     if params["run.n"] <= 0:
@@ -290,6 +298,7 @@ def sim_config(scene: Scene, params: Parameters, formulation: str):
                      guard=sph["guard"], cell_fraction=sph["cell_fraction"],
                      conductivity=sph["conductivity"], alpha_switch=sph["alpha_switch"],
                      alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"], h_from=sph["h_from"],
+                     h_phase_max=sph["h_phase_max"],
                      gradient=sph["gradient"], gradient_condition=sph["gradient_condition"],
                      reconstruct=sph["reconstruct"], reconstruct_shock=sph["reconstruct_shock"])
 

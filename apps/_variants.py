@@ -13,6 +13,11 @@ VARIANTS = {
                       "standard SPH with the Price (2008) artificial conductivity, alpha_u = 1"),
     "energy-seed+hc": ("energy-seed", {"sph.h_continuous": True},
                        "the seed's equations with H continuous across contacts (sph.h_continuous)"),
+    "energy+phase": ("energy", {"sph.h_from": "phase"},
+                     "the energy form with H from the phase-weighted number density, continuous across "
+                     "contacts (sph.h_from = phase)"),
+    "standard+phase": ("standard", {"sph.h_from": "phase"},
+                       "standard SPH with H from the phase-weighted number density (sph.h_from = phase)"),
     "standard+linear": ("standard", {"sph.gradient": "linear", "sph.reconstruct": "none"},
                         "standard SPH with linearly exact (integral-approach) gradients in the forces"),
     "energy+linear": ("energy", {"sph.gradient": "linear", "sph.reconstruct": "none"},

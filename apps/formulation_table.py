@@ -40,8 +40,8 @@ from . import _variants as variants
 
 log = logging.getLogger(__name__)
 
-DEFAULT_FORMULATIONS = ("standard", "standard-gradh", "energy-seed", "energy-seed+hc", "energy", "standard+linear",
-                        "energy+linear")
+DEFAULT_FORMULATIONS = ("standard", "standard-gradh", "energy-seed", "energy-seed+hc", "energy", "standard+phase",
+                        "energy+phase", "standard+linear", "energy+linear")
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,11 @@ BAD_INPUTS = [
     (["--formulation", "energy-gradh"], "formulation 'energy-gradh' is now called 'energy'"),
     (["--formulation", "energy", "--set", "sph.h_continuous=true"],
      "sph.h_continuous applies to the symmetrised formulations (standard, energy-seed), not 'energy'"),
-    (["--set", "sph.h_from=mass"], "unknown sph.h_from 'mass' (choose from formulation, number)"),
+    (["--set", "sph.h_from=mass"], "unknown sph.h_from 'mass' (choose from formulation, number, phase)"),
+    (["--formulation", "standard-gradh", "--set", "sph.h_from=phase"],
+     "sph.h_from 'phase' applies to the symmetrised formulations (standard, energy-seed) and energy, "
+     "not 'standard-gradh'"),
+    (["--set", "sph.h_phase_max=0.5"], "sph.h_phase_max"),
     (["--kernel", "gauss"], "unknown kernel 'gauss'"),
     (["--set", "sph.nonsense=1"], "unknown parameter 'sph.nonsense'"),
     (["--n", "-5"], "--n must be a positive integer, got -5"),

@@ -19,7 +19,7 @@ RESTART_FORMAT = 1
 # formulation's own fields add theirs (restart_datasets).
 CORE_DATASETS = {"rho": "Densities", "P": "Pressures",
                  "acc": "Accelerations", "udot": "InternalEnergyRates", "divv": "VelocityDivergences",
-                 "ngb": "NeighbourCounts", "alpha": "ViscosityParameters",
+                 "ngb": "NeighbourCounts", "alpha": "ViscosityParameters", "kappa": "PhaseWeights",
                  "h_next": "KernelSupportProposals", "h_prev": "PreviousKernelSupportProposals"}
 
 

@@ -97,7 +97,7 @@ class Engine:
         self.store = st = ParticleStore(self.capacity, key.dim, fields=tuple(f.name for f in form_cls.particle_fields),
                                         curl=key.curl, alpha=key.switch,
                                         linear_gradient=key.gradient == "linear",
-                                        reconstruct=key.reconstruct == "linear")
+                                        reconstruct=key.reconstruct == "linear", phase=key.h_from == "phase")
         self.kernel = get_kernel(key.kernel, key.dim)
         # gamma, eta and the coefficients below are placeholders until configure()
         self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h, h_from=key.h_from,
@@ -108,7 +108,7 @@ class Engine:
         self.integrator = Leapfrog(st, guard=key.guard, serial=key.serial)
         # every field that outlives a step moves with its particle when the grid reorders them
         # (the switch's alpha_i included); the rest are recomputed from these every step
-        persistent = (st.u, st.up, st.m, st.h, st.h_prev) + ((st.alpha,) if st.alpha is not None else ())
+        persistent = (st.u, st.up, st.m, st.h, st.h_prev) + tuple(f for f in (st.alpha, st.kappa) if f is not None)
         self.grid = NeighbourGrid(st, track_candidates=key.track_candidates, serial=key.serial,
                                   carry=((st.x, st.v, st.vp), persistent, (st.ids,)))
         self._h_active = ti.field(ti.i8, self.capacity)  # H still moving in the current h iteration

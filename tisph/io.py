@@ -232,6 +232,9 @@ FIELDS: Dict[str, FieldInfo] = {
     "ViscosityParameters": FieldInfo(_NONE, 0.0, "Artificial viscosity parameters alpha_i of the particles "
                                      "(Morris & Monaghan 1997 time-dependent switch)",
                                      physical=True, convertible=False),
+    "PhaseWeights": FieldInfo(_NONE, 0.0, "Phase weights kappa_i of the particles: each counts 1 / kappa_i in "
+                              "the number density that sets H (sph.h_from = phase, docs/energy-form.md)",
+                              physical=True, convertible=False),
 }
 
 _CORE_DATASETS = ("Coordinates", "Velocities", "Masses", "InternalEnergies", "SmoothingLengths", "ParticleIDs")

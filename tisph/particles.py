@@ -12,6 +12,7 @@ are allocated only when the run needs them:
   ``sph.gradient = linear`` or ``sph.reconstruct = linear``, ``gradv`` and ``gradu`` (the slopes
   of the reconstruction) and ``shock`` and ``shock_near`` (its shock indicator) only with the
   latter;
+* ``kappa`` (the phase weights of tisph.phase) only with ``sph.h_from = phase``;
 * the formulation's own fields, as it declares them (``fields``: ``q`` for the energy forms,
   ``gradh`` for the grad-h forms; tisph.formulations.base.ParticleField).
 """
@@ -46,7 +47,7 @@ class ParticleStore:
     """
 
     def __init__(self, n: int, dim: int, *, fields: tuple = (), curl: bool = False, alpha: bool = False,
-                 linear_gradient: bool = False, reconstruct: bool = False, capacity: int = 0):
+                 linear_gradient: bool = False, reconstruct: bool = False, phase: bool = False, capacity: int = 0):
         if n <= 0:
             raise ValueError(f"a store needs at least one particle, got {n}")
         if dim not in (1, 2, 3):
@@ -86,6 +87,8 @@ class ParticleStore:
         self.curl = ti.field(real, n) if curl else None
         self.balsara = ti.field(real, n) if curl else None
         self.alpha = ti.field(real, n) if alpha else None
+        # phase weights kappa_i (sph.h_from = phase, tisph.phase): 1 until the first density pass sets them
+        self.kappa = ti.field(real, n) if phase else None
         # the integral-approach correction matrix C_i (d x d, row-major) and whether it is usable
         self.corr = ti.Vector.field(dim * dim, real, n) if linear_gradient or reconstruct else None
         self.corr_ok = ti.field(ti.i8, n) if linear_gradient or reconstruct else None
@@ -222,6 +225,8 @@ class ParticleStore:
         self.write({"x": state.x, "v": state.v, "vp": state.v, "u": state.u, "up": state.u, "m": state.m,
                     "h": state.h, "ids": state.ids, "udot": zeros, "acc": np.zeros((self._n, self.dim)),
                     "divv": zeros, "h_next": state.h, "h_prev": zeros})
+        if self.kappa is not None:
+            self.write({"kappa": np.ones(self._n)})
 
     def arrays(self, names) -> dict:
         """The named fields as float64/int64 numpy arrays in the store's current (cell) order
@@ -244,6 +249,6 @@ class ParticleStore:
         """Bytes of particle data per particle (fields only; the neighbour grid is separate)."""
         size = 8 if self.real == ti.f64 else 4
         vec_fields = 4  # x, v, vp, acc
-        scalar_fields = 13 + len(self.extra_fields) + sum(f is not None for f in (self.curl, self.balsara, self.alpha))
+        scalar_fields = 13 + len(self.extra_fields) + sum(f is not None for f in (self.curl, self.balsara, self.alpha, self.kappa))
         scalars = vec_fields * self.dim + scalar_fields
         return scalars * size + 4 + 8  # ngb (i32), ids (i64)

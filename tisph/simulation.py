@@ -23,6 +23,7 @@ from .formulations import formulation_class
 from .integrator import GUARD_NAMES, InstabilityError
 from .kernels import get_kernel
 from .neighbours import GridError
+from .phase import phase_weights
 from .state import ParticleState
 
 log = logging.getLogger(__name__)
@@ -33,11 +34,13 @@ couples neighbours' H, so where many particles are far from convergence (a stron
 frozen, converged particles can stall the others just above h_tol; full passes then take over."""
 
 
-H_FROM = ("formulation", "number")
+H_FROM = ("formulation", "number", "phase")
+"""What the smoothing length follows: the formulation's own volume element (m/rho, U/q), the
+number density n_i = sum_j Wbar_ij (symmetrised formulations), or the number density in which
+each particle counts 1 / kappa_j, its phase weight (tisph.phase; energy and the symmetrised
+formulations)."""
 GRADIENTS = ("kernel", "linear")
 RECONSTRUCTIONS = ("none", "linear")
-"""What the smoothing length follows: the formulation's own volume element (m/rho, U/q) or the
-number density n_i = sum_j Wbar_ij (symmetrised formulations)."""
 
 
 @dataclass
@@ -67,7 +70,8 @@ class SimConfig:
     alpha_min: float = 0.1
     alpha_decay: float = 0.1  # sigma of the switch's decay time h / (sigma c)
     h_continuous: bool = False  # H_i >= H_j - r_ij for every neighbour j (symmetrised formulations)
-    h_from: str = "formulation"  # what H follows: the formulation's own volume, or "number" density
+    h_from: str = "formulation"  # what H follows: the formulation's own volume, "number" or "phase" (H_FROM)
+    h_phase_max: float = 10.0  # with h_from = "phase": the largest phase weight kappa_i
     gradient: str = "kernel"  # "linear": integral-approach (linearly exact) gradients in the forces
     gradient_condition: float = 1e4  # a correction matrix worse conditioned than this falls back
     reconstruct: str = "none"  # "linear": viscosity and conductivity on values reconstructed to pair midpoints
@@ -92,9 +96,13 @@ class SimConfig:
             raise ValueError(f"gradient_condition must be >= 1, got {self.gradient_condition}")
         if self.h_from not in H_FROM:
             raise ValueError(f"unknown h_from {self.h_from!r} (choose from {', '.join(H_FROM)})")
-        if self.h_from != "formulation" and form_cls.uses_gradh:
-            raise ValueError(f"h_from {self.h_from!r} applies to the symmetrised formulations; {self.formulation!r} "
+        if self.h_from != "formulation" and form_cls.uses_gradh and not (
+                self.h_from == "phase" and form_cls.supports_phase):
+            raise ValueError(f"h_from {self.h_from!r} applies to the symmetrised formulations"
+                             f"{' and energy' if self.h_from == 'phase' else ''}; {self.formulation!r} "
                              "sets H from its own density sum (its grad-h terms assume that)")
+        if self.h_from == "phase" and self.fixed_h:
+            raise ValueError("h_from 'phase' and fixed_h exclude each other")
         if self.h_continuous and self.fixed_h:
             raise ValueError("h_continuous and fixed_h exclude each other")
         checks = [
@@ -112,6 +120,7 @@ class SimConfig:
             (self.h_max_iter >= 1, f"h_max_iter must be >= 1, got {self.h_max_iter}"),
             (self.cell_fraction > 0.0, f"cell_fraction must be > 0, got {self.cell_fraction}"),
             (self.reconstruct_shock > 0.0, f"reconstruct_shock must be > 0, got {self.reconstruct_shock}"),
+            (self.h_phase_max >= 1.0, f"h_phase_max must be >= 1, got {self.h_phase_max}"),
         ]
         for ok, message in checks:
             if not ok:
@@ -297,9 +306,17 @@ class Simulation:
         self._dt_next = dt_next
 
     def initialise(self) -> None:
-        """Sort, solve smoothing lengths and compute the forces of the initial state."""
+        """Sort, solve smoothing lengths and compute the forces of the initial state.
+
+        With ``h_from = phase`` the phase weights come from the pressures and energies of this
+        first solution (tisph.phase), after which H is solved again with them.
+        """
         self._neighbours()
         self._density()
+        if self.store.kappa is not None:
+            a = self.store.arrays(("u", "P"))
+            self.store.put("kappa", phase_weights(a["u"], a["P"], self.config.h_phase_max))
+            self._density()
         self._forces()
         self._close(0.0)
         self._initialised = True
@@ -363,7 +380,8 @@ class Simulation:
     # -- restart ------------------------------------------------------------------------------
     def _restart_field_names(self) -> tuple:
         return (("acc", "udot", "divv", "rho", "P", "ngb", "h_next", "h_prev") + self._saved_fields()
-                + (("alpha",) if self.store.alpha is not None else ()))
+                + (("alpha",) if self.store.alpha is not None else ())
+                + (("kappa",) if self.store.kappa is not None else ()))
 
     def _saved_fields(self) -> tuple:
         """The formulation's own fields that snapshots hold (those it declares with a dataset)."""

@@ -73,8 +73,10 @@ class SymmetrisedFormulation:
         self.curl = bool(curl)
         self.ncurl = 0 if not curl else (1 if self.dim == 2 else 3)
         # H from the number density: H_i = 2 eta n_i^(-1/d), n_i = sum_j Wbar_ij, with the
-        # formulation's own volume sum kept beside it (Hopkins 2013's x~ = 1 for these sums)
-        self.number_h = h_from == "number"
+        # formulation's own volume sum kept beside it (Hopkins 2013's x~ = 1 for these sums);
+        # "phase": each particle counts 1 / kappa_j in n_i (tisph.phase, store.kappa)
+        self.phase_h = h_from == "phase"
+        self.number_h = h_from in ("number", "phase")
         # density-sum layout: [y_H, dy_H/dH, div-sum, curl..., (volume sum,) count], y_H the sum H follows
         self.volume_slot = 3 + self.ncurl if self.number_h else 0
         self.density_width = 4 + self.ncurl + (1 if self.number_h else 0)
@@ -92,10 +94,22 @@ class SymmetrisedFormulation:
 
     @ti.func
     def support_weight(self, j):
-        """The weight of the sum that sets H: 1 (number density) or the volume weight omega_j."""
+        """The weight of j in the sum that sets H: 1 (number density), 1 / kappa_j (phase
+        weights) or the volume weight omega_j."""
+        w = 1.0
+        if ti.static(self.phase_h):
+            w = 1.0 / self.store.kappa[j]
+        elif ti.static(not self.number_h):
+            w = self.volume_weight(j)
+        return w
+
+    @ti.func
+    def target_weight(self, i):
+        """The right-hand side's weight in H_i^d y_i = (2 eta)^d x_i: 1 with a number density
+        (phase weighted or not), else the volume weight omega_i."""
         w = 1.0
         if ti.static(not self.number_h):
-            w = self.volume_weight(j)
+            w = self.volume_weight(i)
         return w
 
     @ti.func
@@ -188,8 +202,7 @@ class SymmetrisedFormulation:
         """
         d = ti.static(self.dim)
         H = self.store.h[i]
-        w = self.support_weight(i)
-        target = self.store.constant("support_target") * w
+        target = self.store.constant("support_target") * self.target_weight(i)
         Hd = H ** d
         F = Hd * y - target
         dF = d * H ** (d - 1) * y + Hd * dydh
@@ -234,15 +247,18 @@ class GatherFormulation(SymmetrisedFormulation):
     """
 
     uses_gradh = True
+    #: whether the grad-h terms hold with phase weights in the sum that sets H (``h_from = phase``)
+    supports_phase = False
     n_extra = 0
     #: The grad-h factor of the force (its meaning is the subclass's), recomputed every density pass.
     GRADH = ParticleField("gradh", "grad-h correction factor of the force (recomputed every density pass)")
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
                  curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel"):
-        if h_from != "formulation":
+        if h_from != "formulation" and not (h_from == "phase" and self.supports_phase):
             raise ValueError(f"h_from {h_from!r}: the grad-h terms of {self.name!r} assume its own H prescription")
         super().__init__(store, kernel, gamma, eta, curl, fixed_h, gradient=gradient)
+        self.phase_h = h_from == "phase"
         self.extra_offset = 3 + self.ncurl
         self.density_width = 4 + self.ncurl + self.n_extra
 

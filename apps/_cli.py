@@ -69,8 +69,9 @@ SPH_PARAMETERS = {
                                        "density (number; symmetrised formulations) or the number density with "
                                        "phase weights, continuous across contacts (phase; the symmetrised "
                                        "formulations and energy; docs/energy-form.md)"),
-    "sph.h_phase_max": Param(10.0, "with h_from = phase: the largest phase weight kappa_i (a particle counts "
-                                   "1 / kappa_i in the number density that sets H)", at_least=1.0),
+    "sph.h_phase_max": Param(100.0, "with h_from = phase: the largest phase weight kappa_i (a particle counts "
+                                    "1 / kappa_i in the number density that sets H, so a dense phase has up "
+                                    "to kappa_i times the neighbours)", at_least=1.0),
 }
 
 RUN_PARAMETERS = {

@@ -71,7 +71,7 @@ class SimConfig:
     alpha_decay: float = 0.1  # sigma of the switch's decay time h / (sigma c)
     h_continuous: bool = False  # H_i >= H_j - r_ij for every neighbour j (symmetrised formulations)
     h_from: str = "formulation"  # what H follows: the formulation's own volume, "number" or "phase" (H_FROM)
-    h_phase_max: float = 10.0  # with h_from = "phase": the largest phase weight kappa_i
+    h_phase_max: float = 100.0  # with h_from = "phase": the largest phase weight kappa_i
     gradient: str = "kernel"  # "linear": integral-approach (linearly exact) gradients in the forces
     gradient_condition: float = 1e4  # a correction matrix worse conditioned than this falls back
     reconstruct: str = "none"  # "linear": viscosity and conductivity on values reconstructed to pair midpoints

@@ -9,6 +9,10 @@ so the errors are max_i |P_i / P0 - 1| (P from the formulation's own equation of
 uniform-pressure equilibrium (:mod:`tisph.ics.relax`, ``contact.relax_cycles`` cycles of
 ``contact.relax_steps`` steps) instead of the sharp step; docs/energy-form.md compares the two.
 
+``--set sph.h_from=phase`` sets H from the phase-weighted number density (tisph.phase), which is
+continuous across the contact: the energy form then holds max |P/P0 - 1| = 0.0022 at t = 1
+where standard SPH with the same H keeps 0.205 (docs/energy-form.md, section (d)).
+
 ``--set contact.constant_h=true`` repeats the seed's constant-h experiment: every particle gets
 the low-density side's support radius (times ``contact.h_factor``), held fixed.
 """

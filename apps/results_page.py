@@ -57,7 +57,7 @@ def _heading(title: str, how: str, path: Path, what: str, command: str) -> tuple
 def formulation_section(directory: Path) -> list:
     path = directory / "formulations.csv"
     lines, found = _heading("Every formulation on the contact cases",
-                            "`python -m tisph.apps.formulation_table --out docs/results` (about 10 minutes on 2 "
+                            "`python -m tisph.apps.formulation_table --out docs/results` (about 20 minutes on 2 "
                             "cores); [formulations.md](formulations.md) has the variants' definitions, "
                             "[../energy-form.md](../energy-form.md) the analysis.",
                             path, "formulation table", "python -m tisph.apps.formulation_table")
@@ -109,7 +109,7 @@ def report_section(directory: Path, page_dir: Path, title: str = "Error against 
 def stability_section(directory: Path) -> list:
     path = directory / "stability.csv"
     lines, found = _heading("Stability suite",
-                            "`python -m tisph.apps.stability --out docs/results/stability` (about 10 minutes on 2 "
+                            "`python -m tisph.apps.stability --out docs/results/stability` (about 5 minutes on 2 "
                             "cores); [stability/stability.md](stability/stability.md) has every row (steps, smallest "
                             "dt, drifts, guards).  Each cell: the error where the run finished, else why it stopped.",
                             path, "stability suite", "python -m tisph.apps.stability")

@@ -8,14 +8,13 @@ import json
 import numpy as np
 import pytest
 
-from tisph import checkpoint, io
 from tisph.apps import contact, sod
 from tisph.apps._cli import main
 from tisph.ics.square import square_initial_state
 from tisph.phase import phase_weights
 from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState
 
+from test_restart import assert_restart_continues_bitwise, shuffled
 from test_tube_scenes import run_scene
 
 
@@ -38,9 +37,15 @@ def test_phase_weights_of_a_contact_and_of_a_shock_tube():
     np.testing.assert_array_equal(phase_weights(np.array([2.5, 2.0]), np.array([1.0, 0.1]), 10.0), [1, 1])
 
 
+def test_cold_particles_keep_weight_one_and_are_nobodys_partner():
+    u = np.array([0.0, 0.5, 2.0, 1.0])
+    P = np.array([0.0, 1.0, 1.0, 0.0])
+    np.testing.assert_array_equal(phase_weights(u, P, 10.0), [1.0, 4.0, 1.0, 1.0])
+    np.testing.assert_array_equal(phase_weights(np.zeros(3), np.zeros(3), 10.0), [1.0, 1.0, 1.0])
+
+
 @pytest.mark.parametrize("u,P,kmax,message", [
     (np.ones(3), np.ones(2), 10.0, "one length"),
-    (np.array([1.0, 0.0]), np.ones(2), 10.0, "u > 0 and P > 0"),
     (np.ones(2), np.ones(2), 0.5, "kappa_max must be >= 1, got 0.5"),
 ])
 def test_phase_weights_reject_bad_input(u, P, kmax, message):
@@ -99,32 +104,16 @@ def test_phase_weights_leave_a_shock_tube_as_it_was():
 def test_phase_weights_follow_their_particles_and_survive_a_restart(tmp_path):
     """A 2D square loaded in shuffled order: the sort carries kappa with its particle, and a
     restart continues bit for bit."""
-    square = square_initial_state(16, velocity=(1.0, 0.5))
-    order = np.random.default_rng(5).permutation(square.n)
-    state = ParticleState(square.x[order], square.v[order], square.m[order], square.u[order], square.h[order],
-                          square.box, ids=square.ids[order])
     config = SimConfig(formulation="energy", kernel="wendland_c2", h_from="phase")
-    a = Simulation(state, config)
+    a = Simulation(shuffled(square_initial_state(16, velocity=(1.0, 0.5)), seed=5), config)
     a.initialise()
     got = a.store.arrays(("ids", "kappa", "u"))
     np.testing.assert_allclose(got["kappa"], got["u"].max() / got["u"])  # 4 in the square, 1 outside
     assert set(np.round(got["kappa"], 12)) == {1.0, 4.0}
     for _ in range(6):
         a.step()
-    snapshot = io.load(checkpoint.write_simulation_snapshot(tmp_path / "snapshot_0001.hdf5", a,
-                                                            parameters={"Scene:name": "square"}))
+    snapshot, _ = assert_restart_continues_bitwise(a, tmp_path, 6, ("kappa",))
     assert "PhaseWeights" in snapshot.derived
-    for _ in range(6):
-        a.step()
-    sa, kappa_a = a.store_state(), a.store.arrays(("kappa",))["kappa"]
-    a.close()
-    b = checkpoint.simulation_from_snapshot(snapshot)
-    for _ in range(6):
-        b.step()
-    sb = b.store_state()
-    for name in ("x", "v", "u", "h", "ids"):
-        assert np.array_equal(getattr(sa, name), getattr(sb, name)), name
-    assert np.array_equal(kappa_a, b.store.arrays(("kappa",))["kappa"])
 
 
 def test_phase_h_cannot_hold_h_fixed():

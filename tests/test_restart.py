@@ -19,6 +19,7 @@ from tisph.apps import sod
 from tisph.apps._cli import load_restart, main
 from tisph.ics.square import square_initial_state
 from tisph.simulation import SimConfig, Simulation
+from tisph.state import ParticleState
 
 # t_end 0.1 with outputs every 0.04 and snapshots every 0.03: the stop times interleave
 # (0.03 s, 0.04 o, 0.06 s, 0.08 o, 0.09 s, 0.1 o), so the restarted run must cap dt at both.
@@ -101,6 +102,35 @@ def moving_square(n: int = 16, seed: int = 3):
     state.v += 0.05 * np.random.default_rng(seed).normal(size=state.v.shape)
     state.extra = {}
     return state
+
+
+def shuffled(state: ParticleState, seed: int) -> ParticleState:
+    """The same particles in a seeded random order (the first cell sort then reorders them)."""
+    order = np.random.default_rng(seed).permutation(state.n)
+    return ParticleState(state.x[order], state.v[order], state.m[order], state.u[order], state.h[order],
+                         state.box, ids=state.ids[order])
+
+
+def assert_restart_continues_bitwise(a: Simulation, tmp_path, steps: int, fields: tuple = ()) -> tuple:
+    """Snapshot ``a``, step it ``steps`` more, restore a second run from the snapshot and step it
+    as far: the state and the store ``fields`` must agree bit for bit.  Closes ``a`` (the restored
+    run reuses its engine); returns (the snapshot, ``a``'s final ``fields``)."""
+    snapshot = io.load(checkpoint.write_simulation_snapshot(tmp_path / "snapshot_0001.hdf5", a,
+                                                            parameters={"Scene:name": "square"}))
+    for _ in range(steps):
+        a.step()
+    sa, fields_a = a.store_state(), a.store.arrays(fields)
+    a.close()
+    b = checkpoint.simulation_from_snapshot(snapshot)
+    for _ in range(steps):
+        b.step()
+    sb, fields_b = b.store_state(), b.store.arrays(fields)
+    for name in STATE_FIELDS:
+        assert np.array_equal(getattr(sa, name), getattr(sb, name)), name
+    for name in fields:
+        assert np.array_equal(fields_a[name], fields_b[name]), name
+    b.close()
+    return snapshot, fields_a
 
 
 def test_2d_energy_form_restart_is_bitwise_and_a_naive_one_is_not(tmp_path):

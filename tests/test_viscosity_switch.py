@@ -3,14 +3,12 @@ restart and bad values."""
 import numpy as np
 import pytest
 
-from tisph import checkpoint, io
 from tisph.apps import sod
 from tisph.apps._cli import main
 from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState
 
 from test_engine import lattice_state
-from test_restart import STATE_FIELDS, moving_square
+from test_restart import assert_restart_continues_bitwise, moving_square, shuffled
 from test_tube_scenes import run_scene
 
 
@@ -41,10 +39,7 @@ def test_alpha_decays_to_alpha_min_as_the_backward_euler_update_says():
 def test_alpha_moves_with_its_particle_when_the_grid_reorders_them():
     """alpha_i outlives a step, so the cell sort must carry it like u and H: a store loaded in
     shuffled order is reordered by the first sort, and each alpha_i must follow its particle."""
-    lattice = lattice_state(2, 12, u=1.5)
-    order = np.random.default_rng(3).permutation(lattice.n)
-    state = ParticleState(lattice.x[order], lattice.v[order], lattice.m[order], lattice.u[order],
-                          lattice.h[order], lattice.box, ids=lattice.ids[order])
+    state = shuffled(lattice_state(2, 12, u=1.5), seed=3)
     config = SimConfig(formulation="energy", kernel="wendland_c2", alpha=1.5, balsara=True,
                        alpha_switch=True, alpha_min=0.05, alpha_decay=0.2)
     sim = Simulation(state, config)
@@ -92,21 +87,9 @@ def test_restart_with_the_switch_is_bitwise(tmp_path):
     a = Simulation(moving_square(), config)
     for _ in range(9):
         a.step()
-    snapshot = io.load(checkpoint.write_simulation_snapshot(tmp_path / "snapshot_0001.hdf5", a,
-                                                    parameters={"Scene:name": "square"}))
+    snapshot, fields = assert_restart_continues_bitwise(a, tmp_path, 12, ("alpha",))
     assert "ViscosityParameters" in snapshot.derived
-    for _ in range(12):
-        a.step()
-    sa, alpha_a = a.store_state(), a.store.arrays(("alpha",))["alpha"]
-    a.close()  # the restarted run reuses its engine
-    b = checkpoint.simulation_from_snapshot(snapshot)
-    for _ in range(12):
-        b.step()
-    sb = b.store_state()
-    for name in STATE_FIELDS:
-        assert np.array_equal(getattr(sa, name), getattr(sb, name)), name
-    assert np.array_equal(alpha_a, b.store.arrays(("alpha",))["alpha"])
-    assert alpha_a.min() < 0.2  # the switch is doing something here
+    assert fields["alpha"].min() < 0.2  # the switch is doing something here
 
 
 def test_bad_switch_values_are_one_line_errors(tmp_path, capsys):

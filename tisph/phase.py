@@ -6,8 +6,8 @@ equilibrium the number density, and with it H, jumps by the density ratio at the
 where u jumps, and the kernel sums of the particles next to the interface then sample the other
 side with one particle or none (docs/energy-form.md, section (a)).
 
-With phase weights each particle counts 1 / kappa_i in the sum that sets H (Hopkins' x~_j,
-his eq. 5, any quantity carried by the particle):
+With phase weights each particle counts 1 / kappa_i in the sum that sets H (Hopkins' x~_j of
+his sec. 2.1, which may be any quantity the particle carries):
 
     H_i^d sum_j W(r_ij, H_i) / kappa_j = (2 eta)^d,
 
@@ -31,8 +31,9 @@ PRESSURE_FACTOR = 2.0
 def phase_weights(u: np.ndarray, P: np.ndarray, kappa_max: float) -> np.ndarray:
     """kappa_i = min(kappa_max, max(1, max_j u_j / u_i)) over j with P_i / 2 < P_j < 2 P_i.
 
-    Sorted by pressure, each particle's window of equilibrium partners is a contiguous range,
-    whose largest u comes from a sparse table of running maxima (O(N log N)).
+    Cold particles (u <= 0 or P <= 0) have no pressure to share: they keep kappa = 1 and are
+    nobody's partner.  Sorted by pressure, each particle's window of equilibrium partners is a
+    contiguous range, whose largest u comes from a sparse table of running maxima (O(N log N)).
     """
     u = np.asarray(u, dtype=np.float64)
     P = np.asarray(P, dtype=np.float64)
@@ -40,9 +41,11 @@ def phase_weights(u: np.ndarray, P: np.ndarray, kappa_max: float) -> np.ndarray:
         raise ValueError(f"u and P must be 1D arrays of one length, got {u.shape} and {P.shape}")
     if not kappa_max >= 1.0:
         raise ValueError(f"kappa_max must be >= 1, got {kappa_max}")
-    if not (np.all(u > 0.0) and np.all(P > 0.0)):
-        raise ValueError("phase weights need u > 0 and P > 0 for every particle")
-    order = np.argsort(P, kind="stable")
+    kappa = np.ones_like(u)
+    warm = np.flatnonzero((u > 0.0) & (P > 0.0))
+    if warm.size == 0:
+        return kappa
+    order = warm[np.argsort(P[warm], kind="stable")]
     p_sorted, u_sorted = P[order], u[order]
     # the open window P / factor < P_j < P factor, as [lo, hi) in the sorted order
     lo = np.searchsorted(p_sorted, p_sorted / PRESSURE_FACTOR, side="right")
@@ -57,6 +60,5 @@ def phase_weights(u: np.ndarray, P: np.ndarray, kappa_max: float) -> np.ndarray:
         sel = level == k
         a, b = lo[sel], hi[sel] - 2 ** k
         window_max[sel] = np.maximum(table[k][a], table[k][b])
-    kappa = np.empty_like(u)
     kappa[order] = np.clip(window_max / u_sorted, 1.0, kappa_max)
     return kappa

@@ -256,9 +256,7 @@ def validate_common(scene: Scene, params: Parameters) -> None:
     if params["sph.h_from"] not in H_FROM:
         raise ValueError(f"unknown sph.h_from {params['sph.h_from']!r} (choose from {', '.join(H_FROM)})")
     for name in run_formulations(params):
-        cls = formulation_class(name)
-        if params["sph.h_from"] != "formulation" and cls.uses_gradh and not (
-                params["sph.h_from"] == "phase" and cls.supports_phase):
+        if not formulation_class(name).accepts_h_from(params["sph.h_from"]):
             raise ValueError(f"sph.h_from {params['sph.h_from']!r} applies to the symmetrised formulations "
                              f"(standard, energy-seed){' and energy' if params['sph.h_from'] == 'phase' else ''}, "
                              f"not {name!r}")

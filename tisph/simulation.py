@@ -96,8 +96,7 @@ class SimConfig:
             raise ValueError(f"gradient_condition must be >= 1, got {self.gradient_condition}")
         if self.h_from not in H_FROM:
             raise ValueError(f"unknown h_from {self.h_from!r} (choose from {', '.join(H_FROM)})")
-        if self.h_from != "formulation" and form_cls.uses_gradh and not (
-                self.h_from == "phase" and form_cls.supports_phase):
+        if not form_cls.accepts_h_from(self.h_from):
             raise ValueError(f"h_from {self.h_from!r} applies to the symmetrised formulations"
                              f"{' and energy' if self.h_from == 'phase' else ''}; {self.formulation!r} "
                              "sets H from its own density sum (its grad-h terms assume that)")

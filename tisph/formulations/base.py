@@ -81,6 +81,12 @@ class SymmetrisedFormulation:
         self.volume_slot = 3 + self.ncurl if self.number_h else 0
         self.density_width = 4 + self.ncurl + (1 if self.number_h else 0)
 
+    @classmethod
+    def accepts_h_from(cls, h_from: str) -> bool:
+        """Whether H may be set as ``h_from`` says (tisph.simulation.H_FROM): the symmetrised
+        forces hold for any H."""
+        return True
+
     def configure(self, gamma: float, eta: float) -> None:
         """Set gamma and eta (run constants of the store: the compiled hooks serve any values)."""
         self.gamma = float(gamma)
@@ -253,9 +259,14 @@ class GatherFormulation(SymmetrisedFormulation):
     #: The grad-h factor of the force (its meaning is the subclass's), recomputed every density pass.
     GRADH = ParticleField("gradh", "grad-h correction factor of the force (recomputed every density pass)")
 
+    @classmethod
+    def accepts_h_from(cls, h_from: str) -> bool:
+        """The grad-h terms assume the formulation's own H, or phase weights where they hold them."""
+        return h_from == "formulation" or (h_from == "phase" and cls.supports_phase)
+
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
                  curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel"):
-        if h_from != "formulation" and not (h_from == "phase" and self.supports_phase):
+        if not self.accepts_h_from(h_from):
             raise ValueError(f"h_from {h_from!r}: the grad-h terms of {self.name!r} assume its own H prescription")
         super().__init__(store, kernel, gamma, eta, curl, fixed_h, gradient=gradient)
         self.phase_h = h_from == "phase"

@@ -13,7 +13,7 @@ from tisph import __version__
 #: The scenes, in the order ``tisph --help`` lists them (each module declares its SCENE).
 SCENES = ("kh", "blob", "square", "contact", "sod")
 #: The tools (each module has ``main(argv)``).
-TOOLS = ("render", "report", "stability", "formulation_table", "results_page")
+TOOLS = ("render", "report", "stability", "formulation_table", "results_page", "reference")
 
 
 def _summary(name: str) -> str:

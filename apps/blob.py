@@ -66,11 +66,13 @@ import sys
 import numpy as np
 
 from tisph.analysis.cloud import CloudFractionTracker, cloud_fraction
-from tisph.ics.blob import LATTICES, PHASE_CLOUD, PHASE_WIND, blob_initial_state, blob_parameters
+from tisph.ics.blob import (GEOMETRY_KEYS, LATTICES, PHASE_CLOUD, PHASE_WIND, blob_initial_state,
+                            blob_parameters, scene_blob_parameters)
 from tisph.state import ParticleState, support_radius
 
 from tisph.params import Param
 
+from . import _grid_reference
 from ._cli import Scene, main
 from ._outputs import Diagnostic, Frames
 
@@ -87,15 +89,11 @@ DEFAULT_RESOLUTION = {2: 512, 3: 256}
 #: in 2D they cost 20 %.
 DEFAULT_CELL_FRACTION = {2: 1.0, 3: 0.5}
 
-#: Geometry and gas of the scene, the keys of :func:`tisph.ics.blob.blob_parameters`.
-_GEOMETRY_KEYS = ("chi", "mach", "radius", "gamma", "rho_wind", "pressure", "length", "width", "upstream")
-
-
 # -- set-up ------------------------------------------------------------------------------------
 
 def setup(params) -> dict:
     """The derived quantities of this run's blob (:func:`tisph.ics.blob.blob_parameters`)."""
-    return blob_parameters(dim=params["blob.dim"], **{k: params[f"blob.{k}"] for k in _GEOMETRY_KEYS})
+    return scene_blob_parameters(params)
 
 
 def separate_phases(state: ParticleState, separation: float, rho_wind: float) -> ParticleState:
@@ -138,7 +136,7 @@ def build(params) -> ParticleState:
     p = setup(params)
     state = blob_initial_state(params["run.n"], dim=p["dim"], eta=params["sph.eta"],
                                lattice=params["blob.lattice"],
-                               **{k: params[f"blob.{k}"] for k in _GEOMETRY_KEYS})
+                               **{k: params[f"blob.{k}"] for k in GEOMETRY_KEYS})
     return separate_phases(state, params["blob.separation"], p["rho_wind"])
 
 
@@ -229,9 +227,34 @@ def time_below(times, fractions, level: float):
     return tracker.time_below(level)
 
 
+def grid_reference(params):
+    """The 2D grid-code reference (apps/_grid_reference.py) the run is measured against, or None."""
+    from tisph.analysis.pyro_reference import BLOB_KEYS
+
+    if params["blob.dim"] != 2:
+        return None
+    return _grid_reference.resolve(params, "blob", "2d", BLOB_KEYS)
+
+
+def grid_errors(times, fractions, tau: float, params, ref) -> dict:
+    """|f(t) - f_grid(t)| at the report times k tau_KH, as ``grid_fraction_error_t<k>tau``."""
+    out = {}
+    for k in report_times(params):
+        mine, theirs = fraction_at(times, fractions, k * tau), ref.series_at("cloud_fraction", k * tau)
+        if mine is not None and theirs is not None:
+            out[f"grid_fraction_error_t{k:g}tau"] = abs(mine - theirs)
+    return out
+
+
 def evaluate(run, params) -> dict:
     times, fractions = fraction_series(run)
-    return fraction_errors(times, fractions, setup(params)["tau_KH"], params)
+    tau = setup(params)["tau_KH"]
+    errors = fraction_errors(times, fractions, tau, params)
+    ref = grid_reference(params)
+    if ref is not None:
+        errors.update(grid_errors(times, fractions, tau, params, ref))
+        errors.update(_grid_reference.field_errors(run, ref, key=lambda t: f"t{t / tau:.3g}tau"))
+    return errors
 
 
 def pressure_error(sim, params) -> float:
@@ -266,6 +289,12 @@ def _fractions(run, params) -> tuple:
 
 def _grid_codes_band(ax, ctx) -> None:
     ax.axvspan(2.0, 3.0, color="0.85", lw=0, label="grid codes: cloud destroyed")
+    ref = grid_reference(ctx.params)
+    if ref is not None:
+        tau = setup(ctx.params)["tau_KH"]
+        rows, cols = ref.density.shape[1:]
+        ax.plot(ref.series_times / tau, ref.series["cloud_fraction"], "k--", lw=1.0,
+                label=f"grid reference ({cols} x {rows}, {ref.solver.get('code')})")
 
 
 def _per_tau(t, params) -> float:
@@ -304,6 +333,8 @@ def on_output(ctx) -> None:
                             run.formulation)
     if ctx.output_index == 0 and params["blob.candidates"] and not ctx.extra.get("candidates"):
         ctx.extra["candidates"] = candidate_ratios(params)
+    tau = setup(params)["tau_KH"]
+    _grid_reference.record_fields(ctx, grid_reference(params), [k * tau for k in report_times(params)])
 
 
 def finish(ctx) -> None:
@@ -323,6 +354,11 @@ def finish(ctx) -> None:
         "balsara": params["sph.balsara"], "initial": ctx.extra.get("initial", {}),
     }
     extra = {"cloud_fraction_at": at, "blob": blob}
+    ref = grid_reference(params)
+    if ref is not None:
+        extra["grid_reference"] = _grid_reference.reference_summary(ref, amplitude="cloud_fraction")
+        extra["grid_reference"]["cloud_fraction_at"] = {f"{k:g}": ref.series_at("cloud_fraction", k * tau)
+                                                       for k in report_times(params)}
     if ctx.extra.get("candidates"):
         extra["candidates"] = ctx.extra["candidates"]
     ctx.extra.setdefault("summary", {}).update(extra)
@@ -412,6 +448,7 @@ def validate(params) -> None:
     if params["blob.cmap"] not in matplotlib.colormaps:
         raise ValueError(f"unknown colour map blob.cmap={params['blob.cmap']!r}")
     report_times(params)
+    grid_reference(params)  # a file that cannot be read, or one for another set-up
 
 
 def _default_times() -> dict:
@@ -435,6 +472,9 @@ SCENE = Scene(
         "blob.t_end_tau": Param(4.0, 'end time in units of tau_KH (sets run.t_end unless given)'), "blob.output_dt_tau": Param(0.05, 'output interval in units of tau_KH (sets run.output_dt unless given)'),
         "blob.rho_threshold": Param(0.64, 'cloud cut: rho above this times the cloud density'), "blob.temperature_threshold": Param(0.9, 'cloud cut: T below this times the wind temperature'), "blob.report_times": Param("1,2,3", 't / tau_KH at which the surviving fraction is reported, comma-separated'),
         "blob.vmin": Param(0.5, 'lower colour limit of the log-density frames, in wind densities'), "blob.vmax": Param(30.0, 'upper colour limit of the log-density frames'), "blob.column_vmin": Param(0.3, '3D: lower colour limit of the column-density frames'), "blob.column_vmax": Param(6.0, '3D: upper colour limit of the column-density frames'),
+        "blob.grid_reference": Param(_grid_reference.AUTO, "2D: grid-code reference of the cloud fraction and "
+                                     "the density field: auto (the shipped one, docs/reference.md), none, or a "
+                                     "file of tisph reference"),
         "blob.cmap": Param("magma", 'colour map of the frames'), "blob.colourbar": Param(True, 'draw a colour bar beside the frames'), "blob.projection": Param(True, '3D: draw column-density frames beside the slices'), "blob.candidates": Param(False, 'measure candidate pairs per interacting pair into summary.json (--candidates)'),
     },
     build=build, evaluate=evaluate, validate=validate, on_output=on_output, finish=finish,

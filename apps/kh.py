@@ -64,6 +64,7 @@ from tisph.ics.kh import LATTICES, VARIANTS, kh_initial_state
 
 from tisph.params import Param
 
+from . import _grid_reference
 from ._cli import Scene, main
 from ._outputs import Diagnostic, Frames
 
@@ -176,11 +177,31 @@ def _reference(params):
     return load_reference_csv(path) if path else None
 
 
+def grid_reference(params):
+    """The grid-code reference the run's fields are measured against (apps/_grid_reference.py), or None."""
+    from tisph.analysis.pyro_reference import KH_KEYS
+
+    return _grid_reference.resolve(params, "kh", params["kh.variant"], KH_KEYS)
+
+
+def _phases(params) -> tuple:
+    return params["kh.rho1"], params["kh.rho2"]
+
+
 def evaluate(run, params) -> dict:
     series = run.series.get("M", [])
     times = [t for t, _ in series]
     values = [m for _, m in series]
-    return amplitude_errors(times, values, params, _reference(params))
+    errors = amplitude_errors(times, values, params, _reference(params))
+    errors.update(_grid_reference.field_errors(run, grid_reference(params), amplitude="M"))
+    return errors
+
+
+def on_output(ctx) -> None:
+    """At the grid reference's field times: each run's density-field L1 and mixed area."""
+    params = ctx.params
+    times = _grid_reference.parse_times(params, "kh.field_times")
+    _grid_reference.record_fields(ctx, grid_reference(params), times, _phases(params))
 
 
 # -- outputs ---------------------------------------------------------------------------------
@@ -223,6 +244,8 @@ def finish(ctx) -> None:
              "reference": {"M_t1.5": MCNALLY_REFERENCE_M15, "source": "McNally, Lyra & Passy 2012",
                            "file": params["kh.reference"] or None,
                            "growth_rate_vortex_sheet": sheet_growth_rate(params)},
+             "grid_reference": _grid_reference.reference_summary(grid_reference(params), _phases(params),
+                                                                 amplitude="M"),
              "kh": {"variant": params["kh.variant"], "lattice": params["kh.lattice"],
                     "eta": params["sph.eta"], "alpha": params["sph.alpha"],
                     "balsara": params["sph.balsara"]}}
@@ -262,6 +285,8 @@ def validate(params) -> None:
     if params["kh.vmin"] != params["kh.vmax"] and not params["kh.vmin"] < params["kh.vmax"]:
         raise ValueError(f"kh.vmin must be < kh.vmax, got {params['kh.vmin']} and {params['kh.vmax']}")
     reference_times(params)
+    _grid_reference.parse_times(params, "kh.field_times")
+    grid_reference(params)  # a file that cannot be read, or one for another set-up
     if params["kh.reference"]:
         try:
             load_reference_csv(params["kh.reference"])
@@ -283,11 +308,16 @@ SCENE = Scene(
         "kh.smoothing": Param(0.025, 'width L of the smoothed interfaces (mcnally)'), "kh.amplitude": Param(0.01, 'amplitude of the seed vy = amplitude sin(4 pi x)'), "kh.sharp_seed_width": Param(0.05, 'sharp: width of the band around each interface where the seed acts'),
         "kh.field": Param("density", 'field of the frames: density, pressure, u, |v|, vx, vy'), "kh.vmin": Param(0.0, 'lower colour limit of the frames (vmin = vmax = 0: from the initial state)'), "kh.vmax": Param(0.0, 'upper colour limit of the frames'), "kh.cmap": Param("viridis", 'colour map of the frames'),
         "kh.colourbar": Param(True, 'draw a colour bar beside the frames'), "kh.reference": Param("", 'CSV of a reference M(t) to compare with (also --reference FILE)'), "kh.reference_times": Param("1.0,1.5,2.0", 'times at which M is compared with the reference, comma-separated'),
+        "kh.grid_reference": Param(_grid_reference.AUTO, "grid-code reference of the density field: auto (the "
+                                   "shipped one of the variant, docs/reference.md), none, or a file of "
+                                   "tisph reference"),
+        "kh.field_times": Param("1.0,1.5,2.0", "times at which the density field is measured against the grid "
+                                               "reference (field_l1, mixed_area), comma-separated"),
         "kh.growth_end": Param(GROWTH_END_AMPLITUDE, "M at which the exponential phase that growth_rate fits ends "
                                                      "(it starts at 1.5 times M's early minimum; raise it with "
                                                      "kh.amplitude)"),
     },
-    build=build, evaluate=evaluate, validate=validate, finish=finish,
+    build=build, evaluate=evaluate, validate=validate, finish=finish, on_output=on_output,
     diagnostics=(AMPLITUDE,), frames=FRAMES, add_arguments=add_arguments, apply_arguments=apply_arguments,
     gamma_key="kh.gamma",
 )

@@ -65,6 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", metavar="DIR", help="output directory (default: <run directory>/render)")
     parser.add_argument("--video", metavar="PATH", help="video path (default: DIR/<field>.mp4)")
     parser.add_argument("--no-video", action="store_true", help="write the frames only")
+    parser.add_argument("--grid-reference", metavar="FILE",
+                        help="a panel of a grid reference's density beside each frame (auto: the shipped "
+                             "one of the run's scene and variant); only snapshots at its field times are drawn")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
@@ -183,11 +186,55 @@ class Panel:
         return self.sim
 
 
+def grid_reference_for(choice: str, snapshot):
+    """The GridReference named by ``--grid-reference`` (a file, or auto: the one shipped for the
+    snapshot's scene and variant)."""
+    from tisph.analysis.grid_reference import read_reference, shipped_path
+
+    if choice != "auto":
+        return read_reference(choice)
+    from .reference import SCENES
+
+    scene = _scene_name(snapshot)
+    params = {key.replace(":", ".", 1): value for key, value in snapshot.parameters.items()}
+    try:
+        variant = SCENES[scene][1](params)
+    except KeyError:
+        variant = None
+    path = shipped_path(scene, variant) if variant is not None else None
+    if path is None:
+        raise ValueError(f"no grid reference is shipped for the {scene or 'unknown'} scene's "
+                         f"variant {variant!r}")
+    return read_reference(path)
+
+
+def rows_at_reference_times(columns, reference) -> list:
+    """The columns cut to the rows whose snapshots lie at the reference's field times."""
+    from tisph import io
+
+    keep = [k for k, path in enumerate(columns[0])
+            if reference.density_at(float(io.load(path).state.time)) is not None]
+    if not keep:
+        times = ", ".join(f"{t:g}" for t in reference.field_times)
+        raise ValueError(f"no snapshot lies at a field time of the grid reference (t = {times})")
+    return [[column[k] for k in keep] for column in columns]
+
+
+def _reference_image(reference, t: float, shape) -> np.ndarray:
+    """The reference's density at ``t`` sampled at the image's pixel centres (nearest cell)."""
+    field = reference.density_at(t)
+    rows = np.minimum(((np.arange(shape[0]) + 0.5) * field.shape[0] / shape[0]).astype(int), field.shape[0] - 1)
+    cols = np.minimum(((np.arange(shape[1]) + 0.5) * field.shape[1] / shape[1]).astype(int), field.shape[1] - 1)
+    return field[np.ix_(rows, cols)]
+
+
 def render_snapshots(columns, *, field=None, resolution=None, vmin=None, vmax=None, cmap=None,
                      log_scale=False, z=None, project=False, colourbar=True, frames=None,
-                     progress=None) -> dict:
+                     progress=None, reference=None) -> dict:
     """Draw one frame per row of ``columns`` (lists of snapshot paths, one list per panel) into
-    ``frames`` (a tisph.video.FrameSequence); returns the settings used and timings."""
+    ``frames`` (a tisph.video.FrameSequence); returns the settings used and timings.  With
+    ``reference`` (a GridReference holding a field at every row's time) its density is the last
+    panel, on the same colour scale."""
     from tisph import io
     from tisph.colour import annotate, colourbar as make_colourbar, colourise, side_by_side
     from tisph.render import field_name
@@ -222,6 +269,9 @@ def render_snapshots(columns, *, field=None, resolution=None, vmin=None, vmax=No
             seconds["image"] += panel.renderer.last_seconds
             images.append(image)
             labels.append([f"t = {sim.time:.2f}", f"{sim.config.formulation} SPH"])
+        if reference is not None:
+            images.append(_reference_image(reference, sim.time, images[0].shape))
+            labels.append([f"t = {sim.time:.2f}", f"grid {reference.cells}^2 ({reference.solver.get('code')})"])
         t0 = time.perf_counter()
         if settings["limits"] is None:
             finite = np.concatenate([im[np.isfinite(im)] for im in images])
@@ -295,6 +345,16 @@ def _main(argv) -> int:
             _check_drawable(io.load(column[0]), field, args.project)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
+    reference = None
+    if args.grid_reference:
+        if field not in (None, "density") or args.project or z is not None:
+            raise BadInput("--grid-reference draws the density of a 2D run")
+        try:
+            reference = grid_reference_for(args.grid_reference, io.load(columns[0][0]))
+            columns = rows_at_reference_times(columns, reference)
+        except ValueError as exc:
+            raise BadInput(str(exc)) from None
+        field = "density"
     out = Path(args.out) if args.out else run_directory(columns[0][0]) / "render"
 
     from tisph.video import FrameSequence, encode_mp4
@@ -310,7 +370,8 @@ def _main(argv) -> int:
     try:
         settings = render_snapshots(columns, field=field, resolution=resolution, vmin=vmin, vmax=vmax,
                                     cmap=args.cmap, log_scale=args.log, z=z, project=args.project,
-                                    colourbar=not args.no_colourbar, frames=frames, progress=progress)
+                                    colourbar=not args.no_colourbar, frames=frames, progress=progress,
+                                    reference=reference)
     except SnapshotError as exc:
         raise BadInput(str(exc)) from None
     except ValueError as exc:

@@ -21,10 +21,11 @@ Error and wall time come from each run's summary.json.  The error of a scene (``
 * sod: L1 of rho against the exact Riemann solution at t = 0.2;
 * contact: max |P/P0 - 1| at t = 1 (exact solution: the initial state);
 * square: mean |rho - rho_exact| at t = 2 (rho_l1 of tisph.ics.square.square_error; v_rms too);
-* kh: |M(1.5) / 0.148 - 1| against the McNally et al. (2012) converged amplitude, and
-  |M(1.5) / M_finest(1.5) - 1| against the finest rung of the same formulation (from the rung's
-  amplitude.csv);
-* blob: |f - f_finest| of the surviving cloud fraction f at 2 tau_KH against the finest rung.
+* kh: the density field's L1 against the shipped grid reference at t = 1.5 (``field_l1_t1.5``,
+  docs/reference.md), and |M(1.5) / M_finest(1.5) - 1| against the finest rung of the same
+  formulation (from the rung's amplitude.csv); summary.json keeps |M(1.5) / 0.148 - 1|;
+* blob: |f - f_grid| of the surviving cloud fraction f at 2 tau_KH against the shipped grid
+  reference (``grid_fraction_error_t2tau``), and |f - f_finest| against the finest rung.
 
 Writes DIR/report.md (one table per scene, and which formulation has the lowest error at equal
 run time), DIR/report.csv (one row per scene, formulation and rung) and DIR/<scene>.png (error
@@ -125,11 +126,13 @@ PLANS = (
               "initial state: max |P/P0 - 1| at t = 1 (1:4 density jump)", quick_t_end=0.2),
     ScenePlan("square", 2, (16, 24, 32, 48), (8, 16, 32), "rho_l1",
               "initial state: mean |rho - rho_exact| at t = 2 (Saitoh & Makino 2013 square)", quick_t_end=0.2),
-    ScenePlan("kh", 2, (16, 24, 32, 48), (8, 16, 32), "rel_error_M_t1.5",
-              "McNally et al. 2012 converged amplitude: |M(1.5) / 0.148 - 1|", t_end=1.5, quick_t_end=0.2,
+    ScenePlan("kh", 2, (16, 24, 32, 48), (8, 16, 32), "field_l1_t1.5",
+              "grid reference (pyro 256^2, docs/reference.md): the density field's L1 at t = 1.5",
+              t_end=1.5, quick_t_end=0.2,
               figure=_kh_amplitude, figure_name="M(1.5)", optional=True),
-    ScenePlan("blob", 2, (16, 24, 32, 48), (10, 16, 28), None,
-              "finest rung: |f - f_finest| of the surviving cloud fraction at 2 tau_KH",
+    ScenePlan("blob", 2, (16, 24, 32, 48), (10, 16, 28), "grid_fraction_error_t2tau",
+              "grid reference (pyro, 32 cells per cloud radius, docs/reference.md): |f - f_grid| of the "
+              "surviving cloud fraction at 2 tau_KH",
               sets=("blob.t_end_tau=2.0",), quick_sets=("blob.t_end_tau=2.0",), quick_t_end=0.05,
               figure=_blob_fraction, figure_name="cloud fraction(2 tau_KH)",
               relative_to_finest=False, optional=True),

@@ -21,7 +21,7 @@ SHARED_ENGINES = {
                                             "test_linear_gradient.py")},
     # in-process runs of the scenes at their defaults (the KH scene's linear gradients and reconstruction)
     **{name: "scene-engines" for name in ("test_api.py", "test_cli.py", "test_kh_app.py", "test_blob_app.py",
-                                          "test_report.py")},
+                                          "test_report.py", "test_grid_reference.py")},
 }
 
 

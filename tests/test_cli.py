@@ -161,33 +161,40 @@ def test_dry_run_sizes_the_run_and_writes_nothing(scene_name, n, tmp_path, capsy
     assert abs(int(match.group(1).replace(",", "")) / actual - 1) < 0.05  # lattices: n^d to a few rows
 
 
-def test_a_run_too_large_for_the_memory_is_refused_before_it_generates_anything(tmp_path, capsys):
-    import time
+def test_a_run_too_large_for_the_memory_is_refused_before_it_generates_anything(tmp_path, capsys, monkeypatch):
+    from tisph.apps import _size, kh
 
-    from tisph.apps import kh
-
+    built = []
+    build = kh.SCENE.build
+    monkeypatch.setattr(kh.SCENE, "build", lambda params: built.append(params["run.n"]) or build(params))
     out = tmp_path / "huge"
-    t0 = time.perf_counter()
     assert main(kh.SCENE, ["--n", "20000", "--out", str(out)]) == EXIT_BAD_INPUT
-    elapsed = time.perf_counter() - t0
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert re.match(r"error: --n 20000: about [\d,]+ particles need about [\d.]+ GiB of memory, but .* is available$", err), err
     assert not out.exists()
-    assert elapsed < 20.0  # sized from a probe, not generated (7e8 particles would take minutes)
+    assert built and max(built) <= _size.PROBE_N  # sized from a probe, never generated at n = 20000
 
 
-def test_a_wall_clock_limit_stops_the_run_at_a_step_boundary_with_a_final_snapshot(tmp_path):
-    from tisph.apps import kh
+def test_a_wall_clock_limit_stops_the_run_at_a_step_boundary_with_a_final_snapshot(tmp_path, monkeypatch):
+    """The limit is read off the clock the command line and the runner share; a fake clock that
+    advances 0.05 s at every reading makes the test independent of the machine's load."""
+    import time as real_time
+    from types import SimpleNamespace
 
-    argv = ["--n", "48", "--t-end", "2", "--no-frames", "--quiet"]  # about 8 s of stepping on 2 cores
-    # the limit counts from the start of the run: compile the engine first, so steps fit in it
-    assert main(kh.SCENE, argv + ["--max-steps", "1", "--out", str(tmp_path / "warm")]) == 0
-    code = main(kh.SCENE, argv + ["--max-wall", "1", "--out", str(tmp_path)])
-    assert code == 0
+    from tisph.apps import _cli, kh
+    from tisph.run import runner as runner_module
+
+    readings = iter(1000.0 + 0.05 * k for k in range(1, 10**9))
+    fake = SimpleNamespace(**{name: getattr(real_time, name) for name in dir(real_time) if not name.startswith("_")})
+    fake.perf_counter = lambda: next(readings)
+    monkeypatch.setattr(_cli, "time", fake)
+    monkeypatch.setattr(runner_module, "time", fake)
+    argv = ["--n", "48", "--t-end", "2", "--no-frames", "--quiet", "--max-wall", "1", "--out", str(tmp_path)]
+    assert main(kh.SCENE, argv) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"].startswith("stopped at the wall-clock limit run.max_wall_seconds = 1 (t = ")
-    assert 0.0 < summary["t_end"] < 2.0
+    assert 0.0 < summary["t_end"] < 2.0 and 1 <= summary["steps"] < 20  # 20 readings of 0.05 s
     snapshots = sorted((tmp_path / "snapshots").glob("snapshot_*.hdf5"))
     assert snapshots, "no final snapshot"
     from tisph import io

@@ -126,6 +126,33 @@ def _distance(points: np.ndarray, centre: np.ndarray, box: np.ndarray) -> np.nda
     return np.sqrt(np.sum(offset * offset, axis=1))
 
 
+#: The keys of :func:`blob_parameters` that a scene declares as ``blob.<key>``.
+GEOMETRY_KEYS = ("chi", "mach", "radius", "gamma", "rho_wind", "pressure", "length", "width", "upstream")
+
+
+def scene_blob_parameters(params) -> dict:
+    """:func:`blob_parameters` of a scene's parameters (``blob.dim`` and ``blob.<key>``)."""
+    return blob_parameters(dim=params["blob.dim"], **{k: params[f"blob.{k}"] for k in GEOMETRY_KEYS})
+
+
+def in_cloud(points: np.ndarray, p: dict) -> np.ndarray:
+    """Whether each of ``points`` (N, d) lies inside the cloud of the set-up ``p``
+    (:func:`blob_parameters`): closer than R to its centre, with the periodic minimum image."""
+    return _distance(np.asarray(points, dtype=np.float64), p["centre"], p["box"]) < p["radius"]
+
+
+def blob_flow(points: np.ndarray, p: dict) -> tuple:
+    """The initial (rho, velocity (N, d), u) at ``points`` (N, d): the one definition of the set-up,
+    shared by the particles (:func:`blob_initial_state`) and the grid reference
+    (:mod:`tisph.analysis.pyro_reference`).  The cloud is at rest, the wind moves along +x."""
+    cloud = in_cloud(points, p)
+    rho = np.where(cloud, p["rho_cloud"], p["rho_wind"])
+    u = np.where(cloud, p["u_cloud"], p["u_wind"])
+    velocity = np.zeros((len(rho), p["dim"]))
+    velocity[:, 0] = np.where(cloud, 0.0, p["v_wind"])
+    return rho, velocity, u
+
+
 def blob_initial_state(
     n: float,
     *,
@@ -162,19 +189,17 @@ def blob_initial_state(
     box, centre = p["box"], p["centre"]
 
     wind, wind_volume = _wind_lattice(n, box, lattice)
-    wind = wind[_distance(wind, centre, box) >= radius]
+    wind = wind[~in_cloud(wind, p)]
     cloud_volume = wind_volume / chi
     cloud = _cloud_lattice(cloud_volume, centre, radius, lattice)
-    cloud = cloud[_distance(cloud, centre, box) < radius]
+    cloud = cloud[in_cloud(cloud, p)]
     if len(cloud) == 0:
         raise ValueError(f"n={n} is too coarse: the cloud of radius {radius} holds no particle")
 
     mass = rho_wind * wind_volume
     n_wind, n_cloud = len(wind), len(cloud)
     x = np.concatenate([wind, cloud])
-    v = np.zeros_like(x)
-    v[:n_wind, 0] = p["v_wind"]
-    u = np.concatenate([np.full(n_wind, p["u_wind"]), np.full(n_cloud, p["u_cloud"])])
+    _, v, u = blob_flow(x, p)
     volume = np.concatenate([np.full(n_wind, wind_volume), np.full(n_cloud, cloud_volume)])
     phase = np.concatenate([np.full(n_wind, PHASE_WIND, dtype=np.int8),
                             np.full(n_cloud, PHASE_CLOUD, dtype=np.int8)])

@@ -261,6 +261,32 @@ def _sharp_layer_counts(n, density_ratio, lattice):
     raise RuntimeError(f"no lattice counts found for the sharp KH layers at n={n}")
 
 
+def kh_flow(x, y, *, variant: str = "mcnally", rho1: float = 1.0, rho2: float = 2.0, v1: float = 0.5,
+            v2: float = -0.5, smoothing: float = 0.025, amplitude: float = 0.01,
+            sharp_seed_width: float = 0.05):
+    """The initial flow (rho, vx, vy) of either variant at the points (``x``, ``y``) of the unit box.
+
+    The one definition of the set-up, shared by the particles (:func:`kh_initial_state`) and the
+    grid reference (:mod:`tisph.analysis.pyro_reference`): ``mcnally`` is McNally, Lyra & Passy
+    2012, eqs. (1)-(5), with the seed vy = A sin(4 pi x); ``sharp`` the step layers with the seed
+    localised on the interfaces by Gaussians of width ``sharp_seed_width`` (module docstring).
+    """
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+    x = np.asarray(x, dtype=np.float64)
+    y = np.mod(np.asarray(y, dtype=np.float64), 1.0)
+    seed = amplitude * np.sin(4.0 * np.pi * x)
+    if variant == "mcnally":
+        rho, vx = mcnally_profile(y, rho1=rho1, rho2=rho2, v1=v1, v2=v2, smoothing=smoothing)
+        return rho, vx, seed * np.ones_like(y)
+    inner = np.abs(y - 0.5) < 0.25
+    width2 = 2.0 * sharp_seed_width**2
+    envelope = np.exp(-(y - 0.25) ** 2 / width2) + np.exp(-(y - 0.75) ** 2 / width2)
+    rho = np.where(inner, float(rho2), float(rho1))
+    vx = np.where(inner, float(v2), float(v1))
+    return rho, vx, seed * envelope
+
+
 def _sharp_layers(n, *, rho1, rho2, lattice):
     """Two uniform lattices: light layer 3/4 <= y < 5/4 (wrapped), dense layer 1/4 <= y < 3/4."""
     light_outer = rho1 <= rho2
@@ -320,15 +346,12 @@ def kh_initial_state(n: int, *, variant: str = "mcnally", gamma: float = 5.0 / 3
         row_y, row_counts, mass = _mcnally_rows(n, rho1=rho1, rho2=rho2, smoothing=smoothing,
                                                 lattice=lattice)
         x = _rows_to_points(row_y, row_counts, stagger=(lattice == "hexagonal"))
-        rho, vx = mcnally_profile(x[:, 1], rho1=rho1, rho2=rho2, v1=v1, v2=v2, smoothing=smoothing)
-        vy = amplitude * np.sin(4.0 * np.pi * x[:, 0])
     else:
-        x, rho, mass = _sharp_layers(n, rho1=rho1, rho2=rho2, lattice=lattice)
-        inner = np.abs(x[:, 1] - 0.5) < 0.25
-        vx = np.where(inner, float(v2), float(v1))
-        width2 = 2.0 * sharp_seed_width**2
-        envelope = np.exp(-(x[:, 1] - 0.25) ** 2 / width2) + np.exp(-(x[:, 1] - 0.75) ** 2 / width2)
-        vy = amplitude * np.sin(4.0 * np.pi * x[:, 0]) * envelope
+        x, rho_layers, mass = _sharp_layers(n, rho1=rho1, rho2=rho2, lattice=lattice)
+    rho, vx, vy = kh_flow(x[:, 0], x[:, 1], variant=variant, rho1=rho1, rho2=rho2, v1=v1, v2=v2,
+                          smoothing=smoothing, amplitude=amplitude, sharp_seed_width=sharp_seed_width)
+    if variant == "sharp":
+        rho = rho_layers  # the realised layer densities of the integer lattices
 
     count = x.shape[0]
     masses = np.full(count, mass)

@@ -1,0 +1,121 @@
+"""Particle fields on a grid's cells, and the field-level figures that compare them with a grid code.
+
+Interpolation (a Shepard sum, Shepard 1968; in SPH e.g. Price 2012, JCP 231, 759, section 3.3):
+at each cell centre x_c of an N_x x N_y grid over the periodic box,
+
+    rho(x_c) = sum_j V_j rho_j W(|x_c - x_j|, H_j) / sum_j V_j W(|x_c - x_j|, H_j),   V_j = m_j / rho_j,
+
+with the run's kernel at each particle's own support radius H_j and rho_j the formulation's
+density (m q / U for the energy form, Makino 2010 eq. 17).  The normalisation makes a uniform
+field exact and keeps a cell's value between its neighbours' densities, so a phase boundary is
+not smeared by the kernel's deficit where particles are sparse.  A cell no particle reaches is NaN.
+
+Figures against a reference field rho_g on the same cells:
+
+* ``field_l1`` = mean |rho - rho_g| / mean rho_g;
+* ``mixed_fraction`` = the fraction of cells whose density lies strictly inside the band
+  rho_lo + f (rho_hi - rho_lo) < rho < rho_hi - f (rho_hi - rho_lo), f = ``MIXED_BAND`` (0.15: for
+  the KH layers of density 1 and 2, 1.15 < rho < 1.85), the area of gas mixed between the phases;
+* ``density_pdf``: the fraction of cells in each of ``bins`` equal density bins.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: Fraction of the density contrast cut off each end of the mixed band (module docstring).
+MIXED_BAND = 0.15
+
+
+def cell_centres(shape, box):
+    """(xc, yc) 1D arrays of the cell centres of a grid of ``shape`` = (rows, columns) over ``box``."""
+    rows, cols = shape
+    return (np.arange(cols) + 0.5) * (box[0] / cols), (np.arange(rows) + 0.5) * (box[1] / rows)
+
+
+def shepard_density(x, m, rho, h, kernel: str, shape, box=(1.0, 1.0)) -> np.ndarray:
+    """The Shepard-interpolated density (module docstring) on a (rows, columns) grid over the
+    periodic 2D ``box``, row 0 at y = 0: an array of ``shape``.
+
+    ``x`` (N, 2) positions, ``m``, ``rho``, ``h`` (N,) masses, densities and support radii H.
+    """
+    from tisph.kernels import get_kernel
+
+    x = np.asarray(x, dtype=np.float64)
+    m, rho, h = (np.asarray(a, dtype=np.float64) for a in (m, rho, h))
+    if x.ndim != 2 or x.shape[1] != 2:
+        raise ValueError(f"x must have shape (N, 2), got {x.shape}")
+    if not (m.shape == rho.shape == h.shape == (x.shape[0],)):
+        raise ValueError("m, rho and h must have one value per particle")
+    if x.shape[0] == 0 or not (np.all(rho > 0) and np.all(h > 0)):
+        raise ValueError("needs particles with positive densities and support radii")
+    rows, cols = (int(s) for s in shape)
+    lx, ly = float(box[0]), float(box[1])
+    dx, dy = lx / cols, ly / rows
+    w = get_kernel(kernel, 2).w_numpy
+    volume = m / rho
+    numerator = np.zeros(rows * cols)
+    denominator = np.zeros(rows * cols)
+    # each particle's own cell, then every cell whose centre may lie within its support
+    ci = np.floor(np.mod(x[:, 0], lx) / dx).astype(np.int64)
+    cj = np.floor(np.mod(x[:, 1], ly) / dy).astype(np.int64)
+    reach_x = np.ceil(h / dx).astype(np.int64) + 1
+    reach_y = np.ceil(h / dy).astype(np.int64) + 1
+    rx, ry = int(reach_x.max()), int(reach_y.max())
+    for oj in range(-ry, ry + 1):
+        near_y = np.abs(oj) <= reach_y
+        for oi in range(-rx, rx + 1):
+            sel = near_y & (np.abs(oi) <= reach_x)
+            if not sel.any():
+                continue
+            i, j = ci[sel] + oi, cj[sel] + oj
+            ddx = (i + 0.5) * dx - x[sel, 0] % lx
+            ddy = (j + 0.5) * dy - x[sel, 1] % ly
+            r = np.hypot(ddx, ddy)
+            inside = r < h[sel]
+            if not inside.any():
+                continue
+            weight = volume[sel][inside] * w(r[inside], h[sel][inside])
+            cell = np.mod(j[inside], rows) * cols + np.mod(i[inside], cols)
+            numerator += np.bincount(cell, weights=weight * rho[sel][inside], minlength=rows * cols)
+            denominator += np.bincount(cell, weights=weight, minlength=rows * cols)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        field = np.where(denominator > 0.0, numerator / denominator, np.nan)
+    return field.reshape(rows, cols)
+
+
+def field_l1(field, reference) -> float:
+    """mean |field - reference| / mean reference over the cells (module docstring)."""
+    field, reference = np.asarray(field, dtype=np.float64), np.asarray(reference, dtype=np.float64)
+    if field.shape != reference.shape:
+        raise ValueError(f"field {field.shape} and reference {reference.shape} differ in shape")
+    if not np.all(np.isfinite(field)):
+        raise ValueError("the field has cells that no particle reaches")
+    return float(np.mean(np.abs(field - reference)) / np.mean(reference))
+
+
+def mixed_fraction(field, rho_lo: float, rho_hi: float, band: float = MIXED_BAND) -> float:
+    """Fraction of cells with density strictly inside the mixed band (module docstring)."""
+    lo, hi = min(rho_lo, rho_hi), max(rho_lo, rho_hi)
+    if not (0.0 <= band < 0.5 and hi > lo):
+        raise ValueError(f"needs rho_lo != rho_hi and 0 <= band < 0.5, got {rho_lo}, {rho_hi}, {band}")
+    field = np.asarray(field, dtype=np.float64)
+    contrast = hi - lo
+    inside = (field > lo + band * contrast) & (field < hi - band * contrast)
+    return float(np.count_nonzero(inside) / field.size)
+
+
+def density_pdf(field, lo: float, hi: float, bins: int = 20) -> list:
+    """The fraction of cells in each of ``bins`` equal bins of [lo, hi] (values outside: clipped)."""
+    field = np.clip(np.asarray(field, dtype=np.float64).ravel(), lo, hi)
+    counts, _ = np.histogram(field, bins=bins, range=(lo, hi))
+    return (counts / max(field.size, 1)).tolist()
+
+
+def resample(field, shape) -> np.ndarray:
+    """A field averaged down to ``shape`` (rows, columns), each a divisor of the field's own."""
+    field = np.asarray(field, dtype=np.float64)
+    rows, cols = shape
+    fy, fx = field.shape[0] // rows, field.shape[1] // cols
+    if fy * rows != field.shape[0] or fx * cols != field.shape[1] or fy < 1 or fx < 1:
+        raise ValueError(f"cannot average a {field.shape} field to {tuple(shape)}")
+    return field.reshape(rows, fy, cols, fx).mean(axis=(1, 3))

@@ -93,10 +93,11 @@ DEPENDENT_PARAMETERS = {
 
 
 def warn_inactive(params: Parameters) -> None:
-    """Log each dependent parameter given a value (not the scene's or the default) that has no
-    effect because the setting it depends on does not hold."""
+    """Log each dependent parameter given a value other than its default that has no effect
+    because the setting it depends on does not hold (a config.toml or a snapshot repeats every
+    default: those are not the user's settings)."""
     for key, (needs, holds) in DEPENDENT_PARAMETERS.items():
-        if key in params and params.source(key) not in ("default", "scene") and not holds(params):
+        if key in params and not params.is_default(key) and not holds(params):
             log.warning("%s = %s has no effect without %s", key, params[key], needs)
 
 
@@ -539,13 +540,13 @@ def check_size(scene: Scene, params: Parameters, runs: int, dry_run: bool) -> bo
         size = estimate(scene, params, runs)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
+    available = available_memory()
+    if available is not None and size.bytes > available:  # a dry run says so too, with the same exit status
+        raise BadInput(f"--n {params['run.n']}: about {size.particles:,} particles need about "
+                       f"{format_bytes(size.bytes)} of memory, but {format_bytes(available)} is available")
     if dry_run:
         print(f"{scene.name} at n = {params['run.n']}: {size.describe()}; nothing written")
         return True
-    available = available_memory()
-    if available is not None and size.bytes > available:
-        raise BadInput(f"--n {params['run.n']}: about {size.particles:,} particles need about "
-                       f"{format_bytes(size.bytes)} of memory, but {format_bytes(available)} is available")
     return False
 
 
@@ -575,6 +576,9 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     if restart is None and check_size(scene, params, len(formulations), getattr(args, "dry_run", False)):
         return 0
     built0 = engines.stats.built
+    if not args.quiet:
+        print(f"{scene.name} [{','.join(formulations)}]: building the initial state and the engines "
+              f"(kernels compile on a first run, later runs load them from the cache) ...", flush=True)
     threads = params["run.threads"] or None
     backend.init(precision=params["run.precision"], threads=threads)
     try:

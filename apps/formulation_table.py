@@ -265,7 +265,7 @@ def write_outputs(out: Path, rows: list, quick: bool) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m tisph.apps.formulation_table", description=__doc__.split("\n\n")[0],
+    parser = argparse.ArgumentParser(prog="tisph formulation-table", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="out/formulations", metavar="DIR", help="output directory (default: %(default)s)")
     parser.add_argument("--formulations", metavar="LIST",

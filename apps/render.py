@@ -5,8 +5,9 @@
 
 Each SNAPSHOT is a snapshot file (one frame each, in the order given) or a run's snapshot
 directory (its snapshot_NNNN.hdf5 files in order).  Several directories are drawn side by side,
-frame k from the k-th snapshot of each: ``out/kh/snapshots/standard out/kh/snapshots/energy``
-re-renders a ``--compare`` run.
+frame k from the k-th snapshot of each: ``out/kh/snapshots/standard out/kh/snapshots/energy``,
+or simply ``out/kh/snapshots``, re-renders a ``--compare`` run.  A run writes its final
+snapshot only, unless it ran with ``--snapshot-dt DT``: for a video, run with it.
 
 The images come from the same renderer a run uses (:class:`tisph.render.Renderer`, SPH
 interpolation over the engine's neighbour grid).  A snapshot written by a run is loaded into a
@@ -48,7 +49,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="python -m tisph.apps.render",
+    parser = _Parser(prog="tisph render",
                      description="Draw frames and the MP4 of a run from its saved snapshots.")
     parser.add_argument("snapshots", nargs="+", metavar="SNAPSHOT",
                         help="snapshot files, or snapshot directories (several: side by side)")
@@ -84,6 +85,20 @@ def _number(text, name: str, kind=float):
     return value
 
 
+def _snapshot_files(directory: Path) -> list:
+    return sorted(directory.glob("snapshot_*.hdf5")) or sorted(directory.glob("*_[0-9][0-9][0-9][0-9].hdf5"))
+
+
+def _panel_directories(directory: Path) -> list:
+    """A directory of snapshots, or the per-formulation directories a ``--compare`` run leaves in it
+    (DIR/snapshots/standard, DIR/snapshots/energy), in the order the run wrote them."""
+    if _snapshot_files(directory):
+        return [directory]
+    subs = [sub for sub in sorted(directory.iterdir()) if sub.is_dir() and _snapshot_files(sub)]
+    order = {"standard": 0, "energy": 1}
+    return sorted(subs, key=lambda sub: (order.get(sub.name, 2), sub.name)) or [directory]
+
+
 def snapshot_columns(arguments) -> list:
     """Lists of snapshot paths, one per panel: files form one panel, directories one panel each."""
     paths = [Path(a) for a in arguments]
@@ -96,9 +111,10 @@ def snapshot_columns(arguments) -> list:
                 raise BadInput(f"snapshot {p}: no such file")
         return [paths]
     columns = []
+    dirs = [sub for d in dirs for sub in _panel_directories(d)]
     for d in dirs:
         # tisph's snapshot_NNNN.hdf5, else SWIFT's <basename>_NNNN.hdf5
-        files = sorted(d.glob("snapshot_*.hdf5")) or sorted(d.glob("*_[0-9][0-9][0-9][0-9].hdf5"))
+        files = _snapshot_files(d)
         if not files:
             raise BadInput(f"directory {d} holds no snapshot_NNNN.hdf5 (or SWIFT <basename>_NNNN.hdf5) files")
         columns.append(files)
@@ -271,7 +287,8 @@ def render_snapshots(columns, *, field=None, resolution=None, vmin=None, vmax=No
             labels.append([f"t = {sim.time:.2f}", f"{sim.config.formulation} SPH"])
         if reference is not None:
             images.append(_reference_image(reference, sim.time, images[0].shape))
-            labels.append([f"t = {sim.time:.2f}", f"grid {reference.cells}^2 ({reference.solver.get('code')})"])
+            rows, cols = reference.density.shape[1:]
+            labels.append([f"t = {sim.time:.2f}", f"grid {cols} x {rows} ({reference.solver.get('code')})"])
         t0 = time.perf_counter()
         if settings["limits"] is None:
             finite = np.concatenate([im[np.isfinite(im)] for im in images])
@@ -384,8 +401,11 @@ def _main(argv) -> int:
         encode_mp4(frames, video, fps=fps or run_fps)
     if not args.quiet:
         lo, hi = settings["limits"]
-        print(f"rendered {len(frames)} frame{'' if len(frames) == 1 else 's'} of {settings['field']} ({lo:.4g} .. {hi:.4g}) to {out / 'frames'}"
+        count = f"{len(frames)} frame{'' if len(frames) == 1 else 's'}"
+        print(f"rendered {count} of {settings['field']} ({lo:.4g} .. {hi:.4g}) to {out / 'frames'}"
               + (f", video {video}" if video else "") + f" in {time.perf_counter() - wall0:.2f} s")
+        if len(frames) == 1 and video:
+            print("one snapshot, one frame: run the scene with --snapshot-dt DT for snapshots to draw a video from")
     return 0
 
 

@@ -571,7 +571,7 @@ def _load_average() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m tisph.apps.report", description=__doc__.split("\n\n")[0],
+    parser = argparse.ArgumentParser(prog="tisph report", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="out/report", metavar="DIR", help="output directory (default: %(default)s)")
     parser.add_argument("--quick", action="store_true", help="tiny ladder (seconds per rung): checks the machinery")

@@ -171,7 +171,7 @@ def build_page(args) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m tisph.apps.results_page", description=__doc__.split("\n\n")[0],
+    parser = argparse.ArgumentParser(prog="tisph results-page", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     for key, default in DEFAULTS.items():
         parser.add_argument(f"--{key.replace('_', '-')}", default=default, metavar="PATH", help=f"(default: {default})")

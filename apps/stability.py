@@ -435,7 +435,7 @@ def run_suite(cases: list, formulations: list, quick: bool, wall_limit: float, s
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m tisph.apps.stability", description=__doc__.split("\n\n")[0],
+    parser = argparse.ArgumentParser(prog="tisph stability", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="out/stability", metavar="DIR", help="output directory (default: %(default)s)")
     parser.add_argument("--quick", action="store_true", help="tiny resolutions and end times (seconds per case)")

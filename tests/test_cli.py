@@ -5,6 +5,7 @@ import re
 import subprocess
 import sys
 import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -174,6 +175,8 @@ def test_a_run_too_large_for_the_memory_is_refused_before_it_generates_anything(
     assert re.match(r"error: --n 20000: about [\d,]+ particles need about [\d.]+ GiB of memory, but .* is available$", err), err
     assert not out.exists()
     assert built and max(built) <= _size.PROBE_N  # sized from a probe, never generated at n = 20000
+    assert main(kh.SCENE, ["--n", "20000", "--dry-run", "--out", str(out)]) == EXIT_BAD_INPUT  # not "fits"
+    assert "GiB of memory, but" in capsys.readouterr().err and not out.exists()
 
 
 def test_a_wall_clock_limit_stops_the_run_at_a_step_boundary_with_a_final_snapshot(tmp_path, monkeypatch):
@@ -293,6 +296,8 @@ def test_help_version_and_errors_print_nothing_but_their_own_text(tmp_path):
                                 capture_output=True, text=True, timeout=120, env=env),
     }
     assert runs["--version"].stdout.strip() == "tisph 0.2.0"
+    citation = (Path(__file__).resolve().parent.parent / "CITATION.cff").read_text()
+    assert "\nversion: 0.2.0\n" in citation  # the citation names the version tisph reports
     assert runs["--help"].stdout.startswith("usage: python -m tisph.apps.kh")
     assert runs["error"].stdout == "" and runs["error"].stderr.strip() == "error: --n must be a positive integer, got -1"
     for proc in runs.values():
@@ -326,3 +331,19 @@ def test_a_dependent_parameter_set_where_it_has_no_effect_is_logged(argv, warned
         params, _ = parse(sod.SCENE, argv + ["--out", "never"])
     messages = [r.getMessage() for r in caplog.records if r.name == "tisph.apps._cli"]
     assert messages == ([warned] if warned else [])
+
+
+def test_a_config_file_of_a_run_replays_without_warnings(tmp_path, caplog):
+    """config.toml holds every parameter, the defaults of inactive ones too: a replay warns only
+    of values the user changed."""
+    params, _ = parse(sod.SCENE, ["--out", "never"])
+    config = tmp_path / "config.toml"
+    config.write_text(params.to_toml())
+    with caplog.at_level(logging.WARNING, logger="tisph.apps._cli"):
+        replayed, _ = parse(sod.SCENE, ["--config", str(config), "--out", "never"])
+        assert dict(replayed) == dict(params)
+        assert not [r for r in caplog.records if r.name == "tisph.apps._cli"]
+        config.write_text(params.to_toml().replace("alpha_min = 0.1", "alpha_min = 0.3"))
+        parse(sod.SCENE, ["--config", str(config), "--out", "never"])
+    messages = [r.getMessage() for r in caplog.records if r.name == "tisph.apps._cli"]
+    assert messages == ["sph.alpha_min = 0.3 has no effect without sph.alpha_switch = true"]

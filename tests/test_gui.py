@@ -101,9 +101,9 @@ class Session:
         return subprocess.run([XDOTOOL, *args], env=self.env, capture_output=True, text=True, timeout=10).stdout
 
     def window(self, timeout: float = 40.0) -> str:
-        # Taichi's start-up line follows the app's display check, whose connection then keeps
+        # the run's start-up line follows the app's display check, whose connection then keeps
         # the bare Xvfb from resetting while xdotool polls (see _HeldDisplay)
-        self.expect(r"Starting on arch", timeout=timeout)
+        self.expect(r"building the initial state", timeout=timeout)
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             found = self.xdotool("search", "--name", "^tisph kh").split()

@@ -249,3 +249,38 @@ def test_render_app_rejects_1d_snapshots_in_one_line(tmp_path, capsys):
     assert code == render.EXIT_BAD_INPUT
     assert capsys.readouterr().err == f"error: snapshot {path}: images need a 2D or 3D run, this one is 1D\n"
     assert not out.exists()
+
+
+def test_render_app_draws_a_compare_directory_side_by_side_with_a_grid_reference(run2d, tmp_path, capsys):
+    """DIR/snapshots of a --compare run (standard/ and energy/ below it) is two panels; with
+    --grid-reference a third panel shows the reference's field at the snapshot's time, on the
+    same colour scale; a reference with no field at any snapshot's time is refused in one line."""
+    from PIL import Image
+
+    from tisph.analysis.grid_reference import GridReference, write_reference
+    from tisph.apps import render
+
+    sim = run2d[0]
+    snapshots = tmp_path / "run" / "snapshots"
+    for form in ("standard", "energy"):
+        (snapshots / form).mkdir(parents=True)
+        (snapshots / form / "snapshot_0000.hdf5").write_bytes(run2d[1].read_bytes())
+
+    def reference(t):
+        ref = GridReference(scene="square", variant="", box=(1.0, 1.0), field_times=np.array([t]),
+                            density=np.full((1, 16, 16), 2.0), series_times=np.array([t]), series={},
+                            solver={"code": "synthetic"})
+        return write_reference(tmp_path / f"ref_{t:g}.h5", ref)
+
+    argv = [str(snapshots), "--resolution", "96", "--vmin", "0.5", "--vmax", "5", "--quiet", "--no-colourbar",
+            "--no-video"]
+    assert render.main(argv + ["--grid-reference", str(reference(sim.time))]) == 0
+    frame = np.asarray(Image.open(tmp_path / "run" / "render" / "frames" / "frame_00000.png"))
+    assert frame.shape[:2] == (96, 3 * 96 + 2 * 4)  # standard, energy, grid
+    grid_rows = frame[64:, 2 * 100:]  # below the panel's label: the uniform reference field
+    assert np.all(grid_rows == grid_rows[0, 0])
+    assert not np.all(frame[64:, :96] == frame[64, 0])  # the particles' field is not uniform
+    capsys.readouterr()
+    assert render.main(argv + ["--grid-reference", str(reference(99.0))]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no snapshot lies at a field time of the grid reference (t = 99)" in err[0]

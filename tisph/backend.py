@@ -6,6 +6,8 @@ Precision is a single setting: ``ti.init(default_fp=...)`` is set to match, beca
 from __future__ import annotations
 
 import atexit
+import contextlib
+import io
 import logging
 import os
 from dataclasses import dataclass
@@ -63,7 +65,9 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
                   log_level=ti.WARN)
     if threads is not None and arch == "cpu":
         kwargs["cpu_max_num_threads"] = threads
-    ti.init(**kwargs)
+    with contextlib.redirect_stdout(io.StringIO()) as banner:  # Taichi prints "[Taichi] Starting on arch=..."
+        ti.init(**kwargs)
+    log.debug("%s", banner.getvalue().strip())
     # Taichi writes its offline cache when the program is torn down, which interpreter exit does
     # not guarantee while compiled engines are still referenced (tisph.engine keeps them)
     atexit.register(ti.reset)

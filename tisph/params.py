@@ -126,6 +126,10 @@ class Parameters(Mapping):
             if message:
                 raise ValueError(message)
 
+    def is_default(self, key: str) -> bool:
+        """Whether ``key`` holds its default (the scene's, where the scene declares one)."""
+        return self._values[key] == self._defaults[key]
+
     def source(self, key: str) -> str:
         """Where the value of ``key`` came from: "default", "scene", or what :meth:`set` was told."""
         return self._sources[key]

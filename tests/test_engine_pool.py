@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
+
 STEPS = 25
 
 

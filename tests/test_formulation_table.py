@@ -8,6 +8,8 @@ import pytest
 from tisph.apps import _variants as variants
 from tisph.apps import formulation_table as table
 
+pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
+
 
 def test_variants_expand_to_a_formulation_and_its_overrides():
     assert variants.cli_args("energy-seed+hc") == ["--formulation", "energy-seed", "--set", "sph.h_continuous=true"]

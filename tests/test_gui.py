@@ -132,6 +132,7 @@ class Session:
         return "\n".join(self.seen)
 
 
+@pytest.mark.slow
 def test_scripted_session_pauses_steps_switches_field_snapshots_and_quits(x_display, tmp_path):
     from tisph import io
 

@@ -8,6 +8,8 @@ from tisph.ics.lattice import cubic_lattice
 from tisph.simulation import SimConfig, Simulation
 from tisph.state import ParticleState, support_radius
 
+pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
+
 
 INDICATOR_FIELDS = ("x", "h", "cs", "shock", "shock_near")
 

@@ -6,6 +6,8 @@ import pytest
 
 from tisph.apps import report
 
+pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
+
 
 def test_equal_time_winner_interpolates_log_error_against_log_time():
     points = {"a": [(1.0, 1e-1), (10.0, 1e-2)], "b": [(2.0, 5e-2), (20.0, 1e-2)],

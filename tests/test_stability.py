@@ -7,6 +7,8 @@ import pytest
 
 from tisph.apps import stability
 
+pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
+
 CLEAN_STOP = re.compile(r"^stopped: (unstable at step \d+, t = \S+: .+|time step collapsed at step \d+, .+"
                         r"|a support radius .+ reaches half the periodic box .+)$")
 

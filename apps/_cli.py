@@ -648,6 +648,8 @@ def execute(scene: Scene, params: Parameters, args) -> int:
         if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not runner.interrupted():
             from tisph.video import encode_mp4
 
+            if not args.quiet:
+                print(f"encoding {len(ctx.frames)} frames to {ctx.video} ...", flush=True)
             encode_mp4(ctx.frames, ctx.video, fps=params["run.fps"])
         if runner.interrupted() and code in (0, EXIT_INTERRUPTED):
             for run in runs:
@@ -671,7 +673,9 @@ def execute(scene: Scene, params: Parameters, args) -> int:
 
 def main(scene: Scene, argv=None, prog: Optional[str] = None) -> int:
     """Entry point of ``python -m tisph.apps.<scene>`` (and ``tisph <scene>``): returns the exit status."""
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    from ._progress import configure_logging
+
+    configure_logging()
     argv = sys.argv[1:] if argv is None else argv
     try:
         params, args = parse(scene, argv, prog)

@@ -7,11 +7,35 @@ terminal (a log file, CI) a plain line is printed at most every ``run.progress_s
 """
 from __future__ import annotations
 
+import logging
 import math
 import sys
 import time
 
 from tisph.run import Observer
+
+
+class _CurrentStderr:
+    """sys.stderr as it is at each write: while the bar is live, rich's proxy, which prints above it."""
+
+    def write(self, text: str) -> int:
+        return sys.stderr.write(text)
+
+    def flush(self) -> None:
+        sys.stderr.flush()
+
+
+def stderr_handler() -> logging.Handler:
+    """A log handler writing to stderr as it is at each record: while the progress bar is live
+    (rich redirects sys.stderr then), a warning prints above the bar instead of through it."""
+    handler = logging.StreamHandler(_CurrentStderr())
+    handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    return handler
+
+
+def configure_logging(level: int = logging.WARNING) -> None:
+    """The command line's logging: :func:`stderr_handler` on the root logger."""
+    logging.basicConfig(level=level, handlers=[stderr_handler()])
 
 
 def _plural(count: int, word: str) -> str:

@@ -41,7 +41,8 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="tisph reference",
-                     description="Compute a grid-code reference solution (pyro) of a scene's set-up.")
+                     description="Compute a grid-code reference solution (pyro) of a scene's set-up "
+                                 "(docs/reference.md); `tisph reference study COARSE.h5 FINE.h5` compares two.")
     parser.add_argument("scene", metavar="SCENE", help=f"the scene: {', '.join(SCENES)}")
     parser.add_argument("--n", metavar="N", help="grid cells per unit length (default: "
                         + ", ".join(f"{scene} {cells}" for scene, cells in DEFAULT_CELLS.items()) + ")")

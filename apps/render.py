@@ -405,7 +405,7 @@ def _main(argv) -> int:
         print(f"rendered {count} of {settings['field']} ({lo:.4g} .. {hi:.4g}) to {out / 'frames'}"
               + (f", video {video}" if video else "") + f" in {time.perf_counter() - wall0:.2f} s")
         if len(frames) == 1 and video:
-            print("one snapshot, one frame: run the scene with --snapshot-dt DT for snapshots to draw a video from")
+            print("one snapshot, one frame: run the scene with --snapshot-dt DT to have snapshots for a video")
     return 0
 
 

@@ -182,6 +182,11 @@ def main(argv=None) -> int:
     from tisph.atomic import atomic_write_text
 
     args = build_parser().parse_args(argv)
+    inputs = [getattr(args, key) for key in DEFAULTS if key != "out"]
+    if not any(Path(path).exists() for path in inputs):
+        print(f"error: none of the inputs exists ({', '.join(inputs)}): run it from the checkout, or name them",
+              file=sys.stderr)
+        return 2
     page = build_page(args)
     out = Path(args.out)
     try:

@@ -1,6 +1,6 @@
 """tisph beside PySPH on the same problems at matched particle count, in one script run.
 
-    python benchmarks/compare_pysph.py [--pysph-python /work/pysph_venv/bin/python]
+    python benchmarks/compare_pysph.py [--pysph-python PATH]    (or PYSPH_PYTHON=PATH)
         [--parts sod,kh,khtime] [--repeats 3] [--quick] [--csv out.csv] [--json out.json]
         [--tisph-set [sod:|kh:]KEY=VALUE] [--sod-tuned KEY=VALUE,...]
 
@@ -241,8 +241,8 @@ def summarise(rows, key="us_per_particle_step") -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--pysph-python", default=os.environ.get("PYSPH_PYTHON", "/work/pysph_venv/bin/python"),
-                        help="Python of the environment with pysph installed (default: %(default)s)")
+    parser.add_argument("--pysph-python", default=os.environ.get("PYSPH_PYTHON", ""),
+                        help="Python of the environment with pysph installed (default: $PYSPH_PYTHON)")
     parser.add_argument("--parts", default="sod,kh,khtime",
                         help="comma list: sod (Sod to t=0.15, errors and timing), kh (KH to t=1.5 at "
                              "~4k particles, M and timing), khtime (KH timing at ~16k particles) "
@@ -273,9 +273,9 @@ def main(argv=None) -> int:
     if args.tisph_worker:
         print(MARK + json.dumps(tisph_worker(json.loads(args.tisph_worker))), flush=True)
         return 0
-    if not Path(args.pysph_python).exists():
-        print(f"error: no PySPH Python at {args.pysph_python} (see benchmarks/README.md; "
-              "or pass --pysph-python)", file=sys.stderr)
+    if not args.pysph_python or not Path(args.pysph_python).exists():
+        print(f"error: no PySPH Python at {args.pysph_python or '(none given)'}: pass --pysph-python PATH "
+              "or set PYSPH_PYTHON (benchmarks/README.md)", file=sys.stderr)
         return 2
     parts = {p.strip() for p in args.parts.split(",") if p.strip()}
     repeats = args.repeats

@@ -54,3 +54,21 @@ def test_verbose_logs_at_info_and_quiet_does_not(tmp_path, capsys, caplog):
     assert capsys.readouterr().out == ""
     assert _cli.main(sod.SCENE, argv + ["--quiet", "--verbose"]) == 2
     assert "--verbose and --quiet exclude each other" in capsys.readouterr().err
+
+
+def test_log_lines_go_to_stderr_as_it_is_when_they_are_written(monkeypatch):
+    """rich replaces sys.stderr while the progress bar is live, to print above it: the command
+    line's log handler writes to whatever sys.stderr is at each record."""
+    import io
+    import logging
+
+    from tisph.apps._progress import stderr_handler
+
+    handler = stderr_handler()
+    before, during = io.StringIO(), io.StringIO()
+    record = logging.LogRecord("tisph.simulation", logging.WARNING, __file__, 1, "energy: guard fired", None, None)
+    monkeypatch.setattr(sys, "stderr", before)
+    handler.emit(record)
+    monkeypatch.setattr(sys, "stderr", during)
+    handler.emit(record)
+    assert before.getvalue() == during.getvalue() == "WARNING tisph.simulation: energy: guard fired\n"

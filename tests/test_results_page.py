@@ -18,3 +18,12 @@ def test_page_tables_come_from_the_suite_output_and_missing_inputs_are_named(tmp
     assert "| case | standard | energy |" in text
     for what in ("formulation table", "report", "engine benchmark"):
         assert f"*No {what} found at" in text
+
+
+def test_a_page_from_no_input_at_all_is_refused(tmp_path, capsys):
+    """Run outside the checkout with the default paths, nothing exists: an error, no page."""
+    page = tmp_path / "index.md"
+    argv = [f"--{key.replace('_', '-')}={tmp_path / key}" for key in results_page.DEFAULTS if key != "out"]
+    assert results_page.main(argv + ["--out", str(page)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: none of the inputs exists") and not page.exists()

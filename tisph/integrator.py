@@ -27,6 +27,9 @@ from . import backend
 from .particles import ParticleStore
 
 GUARD_NAMES = ("kick_limit", "u_floor")
+#: What each guard did, for its warning (the module docstring has the rule).
+GUARD_MEANING = {"kick_limit": "a half kick would have lowered u by more than a factor 1/sqrt(2)",
+                 "u_floor": "u fell to the energy floor"}
 _NOT_FOUND = 2 ** 62
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from . import backend, engine as engines
 from .formulations import formulation_class
 from .conductivity import CONDUCTIVITY_SIGNALS
-from .integrator import GUARD_NAMES, InstabilityError
+from .integrator import GUARD_MEANING, GUARD_NAMES, InstabilityError
 from .kernels import get_kernel
 from .neighbours import GridError
 from .phase import phase_weights
@@ -308,7 +308,9 @@ class Simulation:
             for name, count in counts.items():
                 if count > self.stats.guards.get(name, 0) and name not in self.stats.guard_first:
                     self.stats.guard_first[name] = {"step": self.stats.steps, "time": self.time}
-                    log.warning("guard %s fired at step %d, t = %.6g", name, self.stats.steps, self.time)
+                    log.warning("%s: guard %s fired at step %d, t = %.6g (%s; summary.json counts it under "
+                                "guards, a run that keeps firing it is under-resolved)", self.config.formulation,
+                                name, self.stats.steps, self.time, GUARD_MEANING[name])
             if self.config.uses_correction:
                 counts["gradient_fallback"] = self.stats.gradient_fallbacks
             self.stats.guards = counts

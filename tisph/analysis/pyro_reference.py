@@ -239,7 +239,8 @@ def blob_reference(params, cells: int, *,
     series, kept, fields, wall = _run(grid, times, keep, measure, progress)
     series["cloud_fraction"] = series["cloud_mass"] / series["cloud_mass"][0]
     log.info("blob grid reference, %d cells per unit length: %d steps, %.1f s", cells, grid.steps, wall)
+    recorded = BLOB_KEYS + ("blob.t_end_tau", "blob.output_dt_tau")  # the times are recorded, not matched
     return GridReference(scene="blob", variant="2d", box=tuple(float(b) for b in p["box"]), field_times=kept,
                          density=fields, series_times=times, series=series,
-                         parameters={key: params[key] for key in BLOB_KEYS + ("blob.t_end_tau", "blob.output_dt_tau")},
+                         parameters={key: params[key] for key in recorded},
                          solver={**_solver(grid, cells), "tau_KH": tau}, wall_seconds=wall)

@@ -610,8 +610,9 @@ def execute(scene: Scene, params: Parameters, args) -> int:
             ctx.frames = FrameSequence(out / "frames")
         ctx.video = Path(args.video) if args.video else out / f"{scene.name}.mp4"
     atomic_write_text(out / "config.toml", params.to_toml())
-    observers = [ProgressObserver(f"{scene.name} [{','.join(formulations)}]", params["run.t_end"],
-                                  params["run.progress_seconds"], quiet=args.quiet)]
+    progress = ProgressObserver(f"{scene.name} [{','.join(formulations)}]", params["run.t_end"],
+                                params["run.progress_seconds"], quiet=args.quiet, start=wall0)
+    observers = [progress]
     live = LiveView(ctx, args) if getattr(args, "gui", False) else None
     if live is not None:
         observers.append(live)
@@ -662,7 +663,9 @@ def execute(scene: Scene, params: Parameters, args) -> int:
                 text = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in errs.items())
                 print(f"{scene.name} [{form}] errors: {text}" if text else
                       f"{scene.name} [{form}]: no error is defined at t = {ctx.runs[0].sim.time:.6g} (summary.json has the rest)")
-            print(f"wall time {wall:.2f} s, status {summary['status']}, wrote {out}")
+            after = f" ({wall - progress.end:.1f} s after the last step: errors, pictures, summary)" \
+                if progress.end is not None else ""
+            print(f"wall time {wall:.2f} s{after}, status {summary['status']}, wrote {out}")
         runner.release_signals()
         if live is not None:
             live.close(hold=getattr(args, "hold", False) and code == 0 and summary["status"] != STOPPED_BY_USER)

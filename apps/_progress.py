@@ -45,10 +45,14 @@ def _plural(count: int, word: str) -> str:
 class ProgressObserver(Observer):
     """Progress of a :class:`tisph.run.Runner` (see the module docstring)."""
 
-    def __init__(self, label: str, t_end: float, interval: float, quiet: bool = False, stream=None):
+    def __init__(self, label: str, t_end: float, interval: float, quiet: bool = False, stream=None,
+                 start: float = None):
+        """``start``: the run's own start on time.perf_counter's clock (default: now), so the bar's
+        elapsed time and the command's closing wall time count from one moment."""
         self.label, self.t_end, self.interval, self.quiet = label, float(t_end), float(interval), quiet
         self.stream = stream if stream is not None else sys.stdout
-        self.start = time.perf_counter()
+        self.start = time.perf_counter() if start is None else float(start)
+        self.end = None  # the elapsed time the bar ended on
         self.last_line = -math.inf
         self.first = None  # (wall time, t, particle-steps) at the end of the first step
         self.bar = None
@@ -117,6 +121,7 @@ class ProgressObserver(Observer):
 
     def finished(self, runner) -> None:
         now = time.perf_counter()
+        self.end = now - self.start
         t, step, dt, _, particle_steps = self._figures(runner)
         if self.bar is not None:
             rate, _ = self.rate_and_eta(now, t, particle_steps)

@@ -40,6 +40,9 @@ def test_sod_run_writes_summary_config_and_profile(tmp_path, capsys):
     assert config["sod"]["gamma"] == 1.4
     assert (out / "profile.png").stat().st_size > 10_000
     assert "errors: L1_rho" in stdout and "wall time" in stdout
+    # the closing line splits the wall time at the last step, where the progress line ends
+    closing = re.search(r"wall time ([\d.]+) s \(([\d.]+) s after the last step", stdout)
+    assert closing and 0.0 <= float(closing.group(2)) <= float(closing.group(1))
 
 
 BAD_INPUTS = [

@@ -147,6 +147,7 @@ class Scene:
     frames: Optional[object] = None  # apps/_outputs.Frames: what the frames show (None: no frames)
     add_arguments: Optional[Callable] = None
     prepare: Optional[Callable] = None  # prepare(state, params, config) -> the state one formulation starts from
+    prepare_status: Optional[Callable] = None  # prepare_status(params) -> what prepare does, for the terminal ("" none)
     apply_arguments: Optional[Callable] = None
     gamma_key: str = ""
 
@@ -518,14 +519,18 @@ def run_formulations(params: Parameters) -> list:
     return list(COMPARE) if params["run.compare"] else [params["sph.formulation"]]
 
 
-def new_runs(scene: Scene, params: Parameters) -> list:
-    """One Run per formulation, each on its own copy of the scene's initial state (not initialised)."""
+def new_runs(scene: Scene, params: Parameters, quiet: bool = True) -> list:
+    """One Run per formulation, each on its own copy of the scene's initial state (not initialised);
+    unless ``quiet``, the scene's ``prepare_status`` line before each formulation's preparation."""
     from tisph.simulation import Simulation
 
     state = scene.build(params)
     runs = []
     for formulation in run_formulations(params):
         config = sim_config(scene, params, formulation)
+        status = scene.prepare_status(params) if scene.prepare and scene.prepare_status else ""
+        if status and not quiet:
+            print(f"{scene.name} [{formulation}]: {status} ...", flush=True)
         start = scene.prepare(state, params, config) if scene.prepare else state.copy()
         runs.append(Run(formulation, Simulation(start, config)))
     return runs
@@ -585,7 +590,7 @@ def execute(scene: Scene, params: Parameters, args) -> int:
         if restart is not None:
             runs = [restore_run(scene, params, restart)]
         else:
-            runs = new_runs(scene, params)
+            runs = new_runs(scene, params, quiet=args.quiet)
     except (ValueError, GridError) as exc:
         raise BadInput(str(exc)) from None
     out = Path(args.out)

@@ -56,6 +56,13 @@ def prepare(state, params, config):
                                      steps=params["contact.relax_steps"])
 
 
+def prepare_status(params) -> str:
+    if params["contact.start"] == "sharp":
+        return ""
+    return (f"relaxing the start to the formulation's own uniform-pressure equilibrium "
+            f"({params['contact.relax_cycles']} cycles of {params['contact.relax_steps']} steps)")
+
+
 def contact_errors(P, v, u, gamma, p0) -> dict:
     """max |P/P0 - 1| and max |v| / c with c = sqrt(gamma (gamma-1) u) per particle."""
     c = np.sqrt(gamma * (gamma - 1.0) * u)
@@ -112,7 +119,8 @@ SCENE = Scene(
         "contact.relax_cycles": Param(600, "with start = relaxed: relaxation cycles, each of contact.relax_steps free steps from rest", at_least=1),
         "contact.relax_steps": Param(4, "with start = relaxed: steps per relaxation cycle", at_least=1),
     },
-    build=build, evaluate=evaluate, validate=validate, finish=finish, prepare=prepare, gamma_key="contact.gamma",
+    build=build, evaluate=evaluate, validate=validate, finish=finish, prepare=prepare,
+    prepare_status=prepare_status, gamma_key="contact.gamma",
 )
 
 if __name__ == "__main__":

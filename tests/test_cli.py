@@ -350,3 +350,16 @@ def test_a_config_file_of_a_run_replays_without_warnings(tmp_path, caplog):
         parse(sod.SCENE, ["--config", str(config), "--out", "never"])
     messages = [r.getMessage() for r in caplog.records if r.name == "tisph.apps._cli"]
     assert messages == ["sph.alpha_min = 0.3 has no effect without sph.alpha_switch = true"]
+
+
+def test_a_relaxed_start_says_so_on_the_terminal_unless_quiet(tmp_path, capsys):
+    from tisph.apps import contact
+
+    argv = ["--n", "40", "--max-steps", "1", "--no-frames", "--set", "contact.start=relaxed",
+            "--set", "contact.relax_cycles=2"]
+    assert main(contact.SCENE, argv + ["--out", str(tmp_path / "a")]) == 0
+    out = capsys.readouterr().out
+    assert "contact [energy]: relaxing the start to the formulation's own uniform-pressure equilibrium " \
+           "(2 cycles of 4 steps) ..." in out
+    assert main(contact.SCENE, argv + ["--quiet", "--out", str(tmp_path / "b")]) == 0
+    assert capsys.readouterr().out == ""

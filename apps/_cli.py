@@ -32,7 +32,7 @@ from tisph.kernels import KERNEL_NAMES
 from tisph.params import Param, Parameters, plain
 from tisph.run import Run, Runner, SnapshotWriter, last_output_index
 
-from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput  # noqa: F401 (re-exported)
+from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput, OneLineParser  # noqa: F401 (re-exported)
 
 log = logging.getLogger(__name__)
 
@@ -164,18 +164,12 @@ class Scene:
         return Parameters(merged, sources={key: "scene" for key in self.defaults})
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (no usage dump) and exit status 2."""
-
-    def error(self, message):
-        raise BadInput(message)
-
 
 def build_parser(scene: Scene, prog: Optional[str] = None) -> argparse.ArgumentParser:
     params = scene.parameters()
     listing = "\n".join(f"  {k} = {plain(v)}" + (f"\n      {params.describe(k)}" if params.describe(k) else "")
                         for k, v in params.items())
-    parser = _Parser(
+    parser = OneLineParser(
         prog=prog or f"python -m tisph.apps.{scene.name}", description=scene.description,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="parameters for --set (with defaults):\n" + listing)

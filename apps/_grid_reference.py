@@ -53,17 +53,6 @@ def resolve(params, scene: str, variant: str, keys) -> Optional[object]:
     return ref
 
 
-def parse_times(params, key: str) -> list:
-    text = params[key]
-    try:
-        values = [float(part) for part in text.split(",") if part.strip()]
-    except ValueError:
-        raise ValueError(f"{key} must be comma-separated numbers, got {text!r}") from None
-    if not all(v >= 0 for v in values):
-        raise ValueError(f"{key} must be non-negative times, got {text!r}")
-    return values
-
-
 def record_fields(ctx, ref, times, phases=None) -> None:
     """At a field time of ``ref`` in ``times``: each run's field_l1 and, with ``phases`` (the two
     phases' densities), its mixed_area (module docstring)."""

@@ -19,6 +19,20 @@ from typing import Callable, Optional
 from tisph.run import Observer
 
 
+def time_list(params, key: str) -> list:
+    """The comma-separated, non-negative times of the parameter ``key`` (ValueError naming it)."""
+    import math
+
+    text = params[key]
+    try:
+        values = [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise ValueError(f"{key} must be comma-separated numbers, got {text!r}") from None
+    if not values or not all(math.isfinite(v) and v >= 0 for v in values):
+        raise ValueError(f"{key} must be non-negative numbers, got {text!r}")
+    return values
+
+
 def _recorded(name: str) -> Callable:
     def series(run, params):
         points = run.series.get(name, [])

@@ -74,7 +74,7 @@ from tisph.params import Param
 
 from . import _grid_reference
 from ._cli import Scene, main
-from ._outputs import Diagnostic, Frames
+from ._outputs import Diagnostic, Frames, time_list
 
 log = logging.getLogger(__name__)
 
@@ -193,14 +193,7 @@ def fraction_at(times, fractions, t: float):
 
 def report_times(params) -> list:
     """``blob.report_times``: the times (in tau_KH) at which the fraction is reported."""
-    text = params["blob.report_times"]
-    try:
-        values = [float(part) for part in text.split(",") if part.strip()]
-    except ValueError:
-        raise ValueError(f"blob.report_times must be comma-separated numbers, got {text!r}") from None
-    if not values or not all(math.isfinite(v) and v >= 0 for v in values):
-        raise ValueError(f"blob.report_times must be non-negative numbers, got {text!r}")
-    return values
+    return time_list(params, "blob.report_times")
 
 
 def fraction_errors(times, fractions, tau: float, params) -> dict:

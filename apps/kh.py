@@ -66,7 +66,7 @@ from tisph.params import Param
 
 from . import _grid_reference
 from ._cli import Scene, main
-from ._outputs import Diagnostic, Frames
+from ._outputs import Diagnostic, Frames, time_list
 
 log = logging.getLogger(__name__)
 
@@ -123,14 +123,7 @@ def amplitude_at(times, amplitudes, t: float):
 
 
 def reference_times(params) -> list:
-    text = params["kh.reference_times"]
-    try:
-        values = [float(part) for part in text.split(",") if part.strip()]
-    except ValueError:
-        raise ValueError(f"kh.reference_times must be comma-separated numbers, got {text!r}") from None
-    if not values or not all(math.isfinite(v) and v >= 0 for v in values):
-        raise ValueError(f"kh.reference_times must be non-negative numbers, got {text!r}")
-    return values
+    return time_list(params, "kh.reference_times")
 
 
 def time_key(t: float) -> str:
@@ -200,7 +193,7 @@ def evaluate(run, params) -> dict:
 def on_output(ctx) -> None:
     """At the grid reference's field times: each run's density-field L1 and mixed area."""
     params = ctx.params
-    times = _grid_reference.parse_times(params, "kh.field_times")
+    times = time_list(params, "kh.field_times")
     _grid_reference.record_fields(ctx, grid_reference(params), times, _phases(params))
 
 
@@ -285,7 +278,7 @@ def validate(params) -> None:
     if params["kh.vmin"] != params["kh.vmax"] and not params["kh.vmin"] < params["kh.vmax"]:
         raise ValueError(f"kh.vmin must be < kh.vmax, got {params['kh.vmin']} and {params['kh.vmax']}")
     reference_times(params)
-    _grid_reference.parse_times(params, "kh.field_times")
+    time_list(params, "kh.field_times")
     grid_reference(params)  # a file that cannot be read, or one for another set-up
     if params["kh.reference"]:
         try:

@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from ._errors import EXIT_BAD_INPUT, BadInput
+from ._errors import EXIT_BAD_INPUT, BadInput, OneLineParser
 
 log = logging.getLogger(__name__)
 
@@ -34,13 +34,8 @@ SCENES = {"kh": ("kh_reference", lambda params: params["kh.variant"]),
 DEFAULT_CELLS = {"kh": 256, "blob": 320}
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise BadInput(message)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="tisph reference",
+    parser = OneLineParser(prog="tisph reference",
                      description="Compute a grid-code reference solution (pyro) of a scene's set-up "
                                  "(docs/reference.md); `tisph reference study COARSE.h5 FINE.h5` compares two.")
     parser.add_argument("scene", metavar="SCENE", help=f"the scene: {', '.join(SCENES)}")
@@ -104,7 +99,7 @@ def study(argv) -> int:
     """``tisph reference study COARSE FINE``: the two references side by side at their field times."""
     from tisph.analysis.grid_reference import read_reference, resolution_study
 
-    parser = _Parser(prog="tisph reference study", description="Compare two grid references of one set-up.")
+    parser = OneLineParser(prog="tisph reference study", description="Compare two grid references of one set-up.")
     parser.add_argument("coarse", metavar="COARSE")
     parser.add_argument("fine", metavar="FINE")
     args = parser.parse_args(argv)

@@ -34,22 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
-EXIT_BAD_INPUT = 2
+from ._errors import EXIT_BAD_INPUT, BadInput, OneLineParser
 
 log = logging.getLogger(__name__)
 
 
-class BadInput(ValueError):
-    """An invalid argument or unreadable snapshot: a one-line error and exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise BadInput(message)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="tisph render",
+    parser = OneLineParser(prog="tisph render",
                      description="Draw frames and the MP4 of a run from its saved snapshots.")
     parser.add_argument("snapshots", nargs="+", metavar="SNAPSHOT",
                         help="snapshot files, or snapshot directories (several: side by side)")

@@ -163,12 +163,12 @@ def _solver(grid: _Grid, cells: int) -> dict:
 
 
 def output_times(t_end: float, output_dt: float, extra: Sequence[float] = ()) -> np.ndarray:
-    """0, output_dt, ... up to t_end (included), with the ``extra`` times in [0, t_end] merged in
+    """t = 0 and a run's output times (:func:`tisph.run.schedule.output_schedule`, so the grid's
+    series falls on the particles' own times), with the ``extra`` times in [0, t_end] merged in
     (an extra time replaces an output time within 1e-9 of it)."""
-    count = int(np.floor(t_end / output_dt + 1e-9))
-    times = [k * output_dt for k in range(count + 1)]
-    if t_end - times[-1] > 1e-9 * max(1.0, t_end):
-        times.append(float(t_end))
+    from tisph.run.schedule import output_schedule
+
+    times = [0.0] + [t for t, k, _ in output_schedule(t_end, output_dt) if k is not None]
     for t in extra:
         if 0.0 <= t <= t_end + 1e-12:
             times = [s for s in times if abs(s - t) > 1e-9 * max(1.0, t)] + [float(t)]

@@ -18,21 +18,22 @@ import argparse
 import gc
 import logging
 import math
+import os
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Optional
-
-import numpy as np
 
 from tisph import __version__
 from tisph.formulations import FORMULATIONS
 from tisph.kernels import KERNEL_NAMES
 from tisph.params import Param, Parameters, plain
-from tisph.run import Run, Runner, SnapshotWriter, last_output_index
+from tisph.run import Run, SnapshotWriter, last_output_index  # noqa: F401 (SnapshotWriter: re-exported)
 
-from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_UNSTABLE, BadInput, OneLineParser  # noqa: F401 (re-exported)
+from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OUTPUT, EXIT_UNSTABLE, BadInput, OneLineParser  # noqa: F401 (re-exported)
+from ._outdir import OutputDirectory, scene_output_patterns
+from ._runs import RunContext, make_runner, restore_run, sim_config, write_summary  # noqa: F401 (re-exported)
 
 log = logging.getLogger(__name__)
 
@@ -47,7 +48,8 @@ SPH_PARAMETERS = {
     "sph.beta": Param(3.0, "signal-velocity beta of the viscosity and the time step", at_least=0.0),
     "sph.balsara": Param(False, "Balsara (1995) shear switch on the viscosity (2D and 3D)"),
     "sph.h_tol": Param(1e-3, "smoothing-length iteration tolerance max |H_new / H - 1|", above=0.0),
-    "sph.h_max_iter": Param(30, "density passes per step before the h iteration counts as unconverged"),
+    "sph.h_max_iter": Param(30, "density passes per step before the h iteration counts as unconverged",
+                           at_least=1),
     "sph.h_iterate_all": Param(False, "every h pass sums all particles, not only those whose H moved"),
     "sph.fixed_h": Param(False, "keep every support radius at its initial value"),
     "sph.guard": Param(True, "energy guards: a half kick lowers u by at most 1/sqrt(2), u above a floor"),
@@ -60,8 +62,9 @@ SPH_PARAMETERS = {
     "sph.alpha_min": Param(0.1, "floor of the switch's alpha_i (at most sph.alpha)", at_least=0.0),
     "sph.alpha_decay": Param(0.1, "the switch's decay: alpha_i relaxes over h / (alpha_decay c)", above=0.0),
     "sph.h_continuous": Param(False, "symmetrised formulations: H_i >= H_j - r_ij for every neighbour"),
-    "sph.gradient": Param("kernel", "gradient in the forces: kernel, or linear (integral approach, Garcia-Senz et al. "
-                                    "2012: exact for linear fields; docs/physics.md)"),
+    "sph.gradient": Param("kernel", "gradient in the forces, viscosity and conductivity: kernel, or linear (integral "
+                                    "approach, Garcia-Senz et al. 2012: its difference-form estimate is exact for "
+                                    "linear fields; docs/physics.md)"),
     "sph.gradient_condition": Param(1e4, "with gradient = linear: a correction matrix with a larger condition "
                                          "number falls back to the kernel gradient (counted in guards)", at_least=1.0),
     "sph.reconstruct": Param("none", "viscosity and conductivity on values reconstructed linearly to each pair's "
@@ -102,22 +105,24 @@ def warn_inactive(params: Parameters) -> None:
 
 
 RUN_PARAMETERS = {
-    "run.n": Param(100, "resolution: particles per unit length (--n)"),
-    "run.t_end": Param(1.0, "end time (--t-end)"),
-    "run.max_steps": Param(0, "stop after this many steps; 0 = no limit (--max-steps)"),
-    "run.max_wall_seconds": Param(0.0, "stop this many seconds after the start; 0 = no limit (--max-wall)"),
-    "run.output_dt": Param(0.1, "interval of outputs: diagnostics and frames", above=0.0),
-    "run.frames": Param(True, "draw frames, video and plots (--no-frames: false)"),
-    "run.fps": Param(24, "frames per second of the video", above=0),
-    "run.resolution": Param(512, "frame width in pixels", at_least=16),
+    "run.n": Param(100, "resolution: particles per unit length (--n)", at_least=1),
+    "run.t_end": Param(1.0, "end time (--t-end)", at_least=0.0, restart_may_change=True),
+    "run.max_steps": Param(0, "stop after this many steps; 0 = no limit (--max-steps)", at_least=0, restart_may_change=True),
+    "run.max_wall_seconds": Param(0.0, "stop this many seconds after the start; 0 = no limit (--max-wall)",
+                                   at_least=0.0, restart_may_change=True),
+    "run.output_dt": Param(0.1, "interval of outputs: diagnostics and frames", above=0.0, restart_may_change=True),
+    "run.frames": Param(True, "draw frames, video and plots (--no-frames: false)", restart_may_change=True),
+    "run.fps": Param(24, "frames per second of the video", above=0, restart_may_change=True),
+    "run.resolution": Param(512, "frame width in pixels", at_least=16, restart_may_change=True),
     "run.precision": Param("f64", "floating-point precision: f64 or f32 (--precision)"),
-    "run.threads": Param(0, "CPU threads; 0 = all (--threads)"),
+    "run.threads": Param(0, "CPU threads; 0 = all (--threads)", at_least=0, restart_may_change=True),
     "run.compare": Param(False, "run standard and energy SPH side by side (--compare)"),
-    "run.progress_seconds": Param(2.0, "seconds between progress lines"),
+    "run.progress_seconds": Param(2.0, "seconds between progress lines (0: every step)", at_least=0.0, restart_may_change=True),
     "run.max_projected_steps": Param(20_000_000, "stop as unstable when the time step would need more "
-                                                 "steps than this to finish"),
-    "run.snapshots": Param(True, "write restart snapshots (the final one at least)"),
-    "run.snapshot_dt": Param(0.0, "interval of periodic snapshots; 0 = only the final one (--snapshot-dt)"),
+                                                 "steps than this to finish", at_least=1, restart_may_change=True),
+    "run.snapshots": Param(True, "write restart snapshots (the final one at least)", restart_may_change=True),
+    "run.snapshot_dt": Param(0.0, "interval of periodic snapshots; 0 = only the final one (--snapshot-dt)",
+                              at_least=0.0, restart_may_change=True),
 }
 
 
@@ -150,6 +155,7 @@ class Scene:
     prepare_status: Optional[Callable] = None  # prepare_status(params) -> what prepare does, for the terminal ("" none)
     apply_arguments: Optional[Callable] = None
     gamma_key: str = ""
+    outputs: tuple = ()  # files its finish writes beside the diagnostics' (apps/_outdir.scene_output_patterns)
 
     @property
     def has_frames(self) -> bool:
@@ -160,7 +166,8 @@ class Scene:
         merged.update(RUN_PARAMETERS)
         for key, value in self.defaults.items():
             # a scene's own key comes as a Param; a plain value overrides a common key's default
-            merged[key] = value if isinstance(value, Param) or key not in merged else Param(value, merged[key].help)
+            # (keeping the common key's meaning and range: one declaration of each)
+            merged[key] = value if isinstance(value, Param) or key not in merged else replace(merged[key], default=value)
         return Parameters(merged, sources={key: "scene" for key in self.defaults})
 
 
@@ -185,7 +192,9 @@ def build_parser(scene: Scene, prog: Optional[str] = None) -> argparse.ArgumentP
     parser.add_argument("--max-wall", metavar="S", help="stop at the first step boundary S seconds after the run "
                                                         "started, with a final snapshot (default: 0 = no limit)")
     parser.add_argument("--out", metavar="DIR", default=f"out/{scene.name}",
-                        help="output directory (default: %(default)s)")
+                        help="output directory (default: %(default)s), one run's at a time: a new run first "
+                             "removes what an earlier one wrote there (" + ", ".join(scene_output_patterns(scene))
+                             + "; docs/outputs.md)")
     parser.add_argument("--no-frames", action="store_true", help="skip rendering frames and video")
     parser.add_argument("--video", metavar="PATH", help=f"video path (default: DIR/{scene.name}.mp4 when frames are on)")
     parser.add_argument("--precision", choices=("f64", "f32"), help="floating-point precision (default: f64)")
@@ -304,150 +313,6 @@ def validate_common(scene: Scene, params: Parameters) -> None:
     params.check()  # the declared ranges (SPH_PARAMETERS, RUN_PARAMETERS, the scenes' own)
 
 
-def sim_config(scene: Scene, params: Parameters, formulation: str):
-    """The engine configuration for one formulation of this scene."""
-    from tisph.simulation import SimConfig
-
-    sph = params.section("sph")
-    return SimConfig(formulation=formulation, kernel=sph["kernel"], gamma=params[scene.gamma_key],
-                     eta=sph["eta"], cfl=sph["cfl"], acc_cfl=sph["acc_cfl"], alpha=sph["alpha"],
-                     beta=sph["beta"], balsara=sph["balsara"] and scene.dim(params) > 1,
-                     h_tol=sph["h_tol"], h_max_iter=sph["h_max_iter"],
-                     h_iterate_all=sph["h_iterate_all"], fixed_h=sph["fixed_h"],
-                     guard=sph["guard"], cell_fraction=sph["cell_fraction"],
-                     conductivity=sph["conductivity"], conductivity_signal=sph["conductivity_signal"],
-                     alpha_switch=sph["alpha_switch"],
-                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"], h_from=sph["h_from"],
-                     h_phase_max=sph["h_phase_max"],
-                     gradient=sph["gradient"], gradient_condition=sph["gradient_condition"],
-                     reconstruct=sph["reconstruct"], reconstruct_shock=sph["reconstruct_shock"])
-
-
-@dataclass
-class RunContext:
-    """What a scene's ``on_output`` and ``finish`` see: the runs, the output directory, the
-    frame sequence (None under --no-frames) and the current output (index, time)."""
-
-    scene: Scene
-    params: Parameters
-    out: Path
-    runs: list
-    frames: object = None
-    video: Optional[Path] = None
-    output_index: int = 0
-    time: float = 0.0
-    extra: dict = field(default_factory=dict)
-    outputs: object = None  # the apps/_outputs.SceneOutputs observer that writes the declared outputs
-
-
-def snapshot_writer(ctx: RunContext) -> Optional[SnapshotWriter]:
-    """DIR/snapshots/ restart files of the scene's runs (None with run.snapshots = false)."""
-    if not ctx.params["run.snapshots"]:
-        return None
-    return SnapshotWriter(ctx.out / "snapshots", parameters=ctx.params.flat_colon(),
-                          code={"Scene": ctx.scene.name}, meta={"scene": ctx.scene.name})
-
-
-def make_runner(ctx: RunContext, observers=(), *, watch_signals: bool = True,
-                wall_start: Optional[float] = None) -> Runner:
-    """The :class:`tisph.run.Runner` of a scene run: its schedule and limits from the parameters,
-    the scene's outputs first among the observers."""
-    from ._outputs import SceneOutputs
-
-    params = ctx.params
-    ctx.outputs = SceneOutputs(ctx)
-    return Runner(ctx.runs, t_end=params["run.t_end"], output_dt=params["run.output_dt"],
-                  snapshot_dt=params["run.snapshot_dt"], snapshots=snapshot_writer(ctx),
-                  max_steps=params["run.max_steps"], max_wall_seconds=params["run.max_wall_seconds"],
-                  max_projected_steps=params["run.max_projected_steps"],
-                  observers=[ctx.outputs, *observers], watch_signals=watch_signals, wall_start=wall_start)
-
-
-def restore_run(scene: Scene, params: Parameters, snapshot) -> Run:
-    """The Run stored in a snapshot, ready for its next step (no initialise: bitwise restart)."""
-    return Run.restore(snapshot, sim_config(scene, params, params["sph.formulation"]),
-                       params["run.t_end"], params["run.output_dt"])
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
-
-
-def _versions() -> dict:
-    import taichi as ti
-
-    return {"tisph": __version__, "taichi": ".".join(str(p) for p in ti.__version__),
-            "numpy": np.__version__, "python": sys.version.split()[0]}
-
-
-def run_summary(ctx: RunContext, run: Run, wall: float) -> dict:
-    sim = run.sim
-    steps = sim.stats.steps
-    per = 1e6 * run.step_seconds / max((steps - run.restart_steps) * sim.n, 1)
-    return {
-        "formulation": run.formulation,
-        "status": run.status,
-        "steps": steps,
-        "t_end": sim.time,
-        "errors": ctx.extra.get("errors", {}).get(run.formulation, {}),
-        "conservation": sim.conservation(),
-        "microseconds_per_particle_step": per,
-        "step_seconds": run.step_seconds,
-        "density_passes_per_step": sim.stats.density_passes / max(steps + 1, 1),
-        # particle sums per particle and step (the later h passes re-sum only moving particles)
-        "density_sums_per_step": sim.stats.density_sums / (sim.n * max(steps + 1, 1)),
-        "min_dt": sim.stats.min_dt if steps else None,
-        "guards": sim.stats.guards,
-        "guard_first": sim.stats.guard_first,
-        "h_unconverged_steps": sim.stats.h_unconverged_steps,
-        "seconds": sim.stats.seconds,
-        "snapshots": run.snapshots,
-        "snapshot_seconds": run.snapshot_seconds,
-        "restarted_from": run.restarted_from,
-    }
-
-
-def write_summary(ctx: RunContext, wall: float) -> dict:
-    from tisph.atomic import atomic_write_json
-
-    runs = [run_summary(ctx, r, wall) for r in ctx.runs]
-    first = ctx.runs[0].sim
-    status = next((r.status for r in ctx.runs if r.status != "ok"), "ok")
-    summary = {
-        "scene": ctx.scene.name,
-        "formulation": ",".join(r.formulation for r in ctx.runs),
-        "kernel": ctx.params["sph.kernel"],
-        "dim": first.dim,
-        "n_particles": first.n,
-        "steps": runs[0]["steps"] if len(runs) == 1 else {r["formulation"]: r["steps"] for r in runs},
-        "t_end": min(r.sim.time for r in ctx.runs),
-        "wall_seconds": wall,
-        "errors": runs[0]["errors"] if len(runs) == 1 else {
-            f"{r['formulation']}.{k}": v for r in runs for k, v in r["errors"].items()},
-        "conservation": runs[0]["conservation"] if len(runs) == 1 else {
-            r["formulation"]: r["conservation"] for r in runs},
-        "status": status,
-        "restarted_from": ctx.runs[0].restarted_from,
-        "runs": {r["formulation"]: r for r in runs},
-        "versions": _versions(),
-    }
-    summary.update(ctx.extra.get("summary", {}))
-    summary = _jsonable(summary)
-    atomic_write_json(ctx.out / "summary.json", summary)
-    return summary
-
-
 def load_restart(scene: Scene, params: Parameters, path: str):
     """Read ``--restart SNAPSHOT`` and take its parameters (the command line is applied after).
 
@@ -461,10 +326,8 @@ def load_restart(scene: Scene, params: Parameters, path: str):
         raise ValueError(f"snapshot {path}: holds no restart data of a tisph.apps run")
     if runner.get("scene") != scene.name:
         raise ValueError(f"snapshot {path} is from a {runner.get('scene')!r} run, not {scene.name!r}")
-    for key, value in snapshot.parameters.items():
-        dotted = key.replace(":", ".", 1)
-        if dotted in params:
-            params.set(dotted, value, source=f"snapshot {path}")
+    for key, value in snapshot_parameters(scene, snapshot).items():
+        params.set(key, value, source=f"snapshot {path}")
     params.set("run.compare", False, source=f"snapshot {path}")  # a snapshot holds one formulation's run
     if str(snapshot.code.get("Code Version", "")).startswith("0.1."):
         # tisph 0.1 called the seed's equations "energy" and the pressure-energy scheme "energy-gradh"
@@ -476,8 +339,30 @@ def load_restart(scene: Scene, params: Parameters, path: str):
     return snapshot
 
 
+def snapshot_parameters(scene: Scene, snapshot) -> dict:
+    """The scene's parameters that ``snapshot`` stores, as typed values."""
+    stored = scene.parameters()
+    for key, value in snapshot.parameters.items():
+        dotted = key.replace(":", ".", 1)
+        if dotted in stored:
+            stored.set(dotted, value)
+    return {key.replace(":", ".", 1): stored[key.replace(":", ".", 1)] for key in snapshot.parameters
+            if key.replace(":", ".", 1) in stored}
+
+
 def check_restart(scene: Scene, params: Parameters, snapshot) -> None:
-    """A restart continues the stored run: same formulation, kernel and dimension."""
+    """A restart continues the stored run: same formulation, kernel and dimension, and the same
+    value of every parameter but those that say when and what the run writes (a Param's
+    ``restart_may_change``: run.t_end, run.output_dt, ...).  The initial state (run.n, the
+    scene's own keys) and the numerics (sph.*, gamma) are the snapshot's; a command that asks
+    for others is refused, so config.toml records what was really run."""
+    for key, value in snapshot_parameters(scene, snapshot).items():
+        declared = params.declaration(key)
+        if key in ("run.compare", "sph.formulation"):
+            continue  # a restart continues one formulation of a --compare run (checked below)
+        if params[key] != value and not (declared is not None and declared.restart_may_change):
+            raise ValueError(f"--restart continues the stored run: {key} = {plain(params[key])} differs from the "
+                             f"snapshot's {plain(value)} (leave it out, or start a new run)")
     stored = snapshot.restart["config"]
     for key, name in (("sph.formulation", "formulation"), ("sph.kernel", "kernel")):
         if params[key] != stored[name]:
@@ -530,33 +415,43 @@ def new_runs(scene: Scene, params: Parameters, quiet: bool = True) -> list:
     return runs
 
 
-def check_size(scene: Scene, params: Parameters, runs: int, dry_run: bool) -> bool:
-    """Size the run before generating it (apps/_size.py): with ``dry_run`` print the size and return
-    True (nothing is written); raise BadInput when it would not fit in the available memory."""
-    from ._size import available_memory, estimate, format_bytes
+def check_size(scene: Scene, params: Parameters, formulations: list, dry_run: bool, quiet: bool = True) -> bool:
+    """Size the run of ``formulations`` before generating it (apps/_size.py): with ``dry_run`` print
+    the size and return True (nothing is written), else print it as the run's first line unless
+    ``quiet``; raise BadInput when it would not fit in the available memory."""
+    from ._size import MAX_FILES, available_memory, estimate, format_bytes
 
     try:
-        size = estimate(scene, params, runs)
+        size = estimate(scene, params, formulations)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
+    if size.outputs > MAX_FILES:
+        raise BadInput(f"run.output_dt = {plain(params['run.output_dt'])}: {size.outputs:,} output times to "
+                       f"t = {plain(params['run.t_end'])}, more than {MAX_FILES:,}")
+    if size.snapshots > MAX_FILES:
+        raise BadInput(f"--snapshot-dt {plain(params['run.snapshot_dt'])}: {size.snapshots:,} snapshots to "
+                       f"t = {plain(params['run.t_end'])}, more than {MAX_FILES:,}")
     available = available_memory()
+    if available is not None and size.image_bytes > available:
+        raise BadInput(f"run.resolution = {params['run.resolution']}: one frame needs about "
+                       f"{format_bytes(size.image_bytes)} of memory, but {format_bytes(available)} is available")
     if available is not None and size.bytes > available:  # a dry run says so too, with the same exit status
         raise BadInput(f"--n {params['run.n']}: about {size.particles:,} particles need about "
                        f"{format_bytes(size.bytes)} of memory, but {format_bytes(available)} is available")
     if dry_run:
         print(f"{scene.name} at n = {params['run.n']}: {size.describe()}; nothing written")
         return True
+    if not quiet:
+        print(f"{scene.name} [{','.join(formulations)}] at n = {params['run.n']}: {size.describe()}", flush=True)
     return False
 
 
 def execute(scene: Scene, params: Parameters, args) -> int:
     """Run a validated scene; returns the exit status."""
     from tisph import backend, engine as engines
-    from tisph.atomic import atomic_write_text
     from tisph.neighbours import GridError
 
-    from ._gui import STOPPED_BY_USER, LiveView, check_gui
-    from ._progress import ProgressObserver
+    from ._gui import check_gui
 
     check_gui(scene, params, args)
     if getattr(args, "export_swift", None) or getattr(args, "analyse", None):
@@ -572,7 +467,8 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     wall0 = time.perf_counter()
     formulations = run_formulations(params)
     restart = getattr(args, "restart_snapshot", None)
-    if restart is None and check_size(scene, params, len(formulations), getattr(args, "dry_run", False)):
+    check_writable_video(scene, params, args)
+    if restart is None and check_size(scene, params, formulations, getattr(args, "dry_run", False), args.quiet):
         return 0
     built0 = engines.stats.built
     if not args.quiet:
@@ -588,10 +484,64 @@ def execute(scene: Scene, params: Parameters, args) -> int:
     except (ValueError, GridError) as exc:
         raise BadInput(str(exc)) from None
     out = Path(args.out)
+    directory = OutputDirectory(out)
+    directory.acquire()  # BadInput while another run writes there
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise BadInput(f"cannot create output directory {str(out)!r}: {exc.strerror}") from None
+        if restart is not None:
+            check_restart_outputs(out, runs[0])
+        else:
+            directory.clear(scene_output_patterns(scene))
+        return _execute_locked(scene, params, args, runs, out, wall0, built0)
+    finally:
+        directory.release()
+
+
+def kept_outputs(out: Path) -> str:
+    """What a run whose summary.json could not be written leaves in ``out``, in words."""
+    snapshots = sorted(p.relative_to(out).as_posix() for p in out.glob("snapshots/**/snapshot_*.hdf5"))
+    kept = [name for name in ("config.toml",) if (out / name).is_file()]
+    if snapshots:
+        kept.append(f"{len(snapshots)} snapshots (the last {snapshots[-1]})")
+    return "kept: " + (", ".join(kept) if kept else "nothing")
+
+
+def check_writable_video(scene: Scene, params: Parameters, args) -> None:
+    """BadInput before any work for a --video path that cannot take the video (a directory, or a
+    parent that cannot be created or written)."""
+    video = getattr(args, "video", None)
+    if not video or not (params["run.frames"] and scene.has_frames):
+        return
+    path = Path(video)
+    if path.is_dir():
+        raise BadInput(f"--video {video}: is a directory, not a video file path")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise BadInput(f"--video {video}: {parent} is not a writable directory")
+
+
+def check_restart_outputs(out: Path, run: Run) -> None:
+    """A restart writes its snapshots from the stored one's number on: BadInput where DIR/snapshots
+    already holds snapshots from there on (another run's, which it would overwrite)."""
+    later = sorted(p.name for p in (out / "snapshots").glob("snapshot_*.hdf5")
+                   if p.stem[len("snapshot_"):].isdigit() and int(p.stem[len("snapshot_"):]) >= run.snapshot_index)
+    if later:
+        raise BadInput(f"--restart: {out / 'snapshots'} already holds {', '.join(later)}, which this restart "
+                       f"would overwrite; choose another --out or remove them")
+
+
+def _execute_locked(scene: Scene, params: Parameters, args, runs: list, out: Path, wall0: float,
+                    built0: int) -> int:
+    """The run itself, in an output directory this process holds (:func:`execute`)."""
+    from tisph import engine as engines
+    from tisph.atomic import WriteError, atomic_write_text
+
+    from ._gui import STOPPED_BY_USER, LiveView
+    from ._progress import ProgressObserver
+
+    formulations = run_formulations(params)
+    restart = getattr(args, "restart_snapshot", None)
     ctx = RunContext(scene, params, out, runs)
     # set-up before the first pass: initial state and engines (a new engine compiles during
     # the initial passes and first step, which the step time then includes)
@@ -608,7 +558,11 @@ def execute(scene: Scene, params: Parameters, args) -> int:
         else:
             ctx.frames = FrameSequence(out / "frames")
         ctx.video = Path(args.video) if args.video else out / f"{scene.name}.mp4"
-    atomic_write_text(out / "config.toml", params.to_toml())
+    try:
+        atomic_write_text(out / "config.toml", params.to_toml())
+    except WriteError as exc:
+        print(f"error: {exc}; nothing was run", file=sys.stderr)
+        return EXIT_OUTPUT
     progress = ProgressObserver(f"{scene.name} [{','.join(formulations)}]", params["run.t_end"],
                                 params["run.progress_seconds"], quiet=args.quiet, start=wall0)
     observers = [progress]
@@ -634,6 +588,9 @@ def execute(scene: Scene, params: Parameters, args) -> int:
             print(f"interrupted ({runner.interrupted() or 'SIGINT'}): writing the final snapshot and summary",
                   file=sys.stderr)
             code = EXIT_INTERRUPTED
+        elif outcome == "write failed":
+            print(f"error: {runner.error}", file=sys.stderr)
+            code = EXIT_OUTPUT
         errors = {}
         for run in runs:
             try:
@@ -642,21 +599,32 @@ def execute(scene: Scene, params: Parameters, args) -> int:
                 errors[run.formulation] = {}
                 logging.getLogger(__name__).warning("could not evaluate %s: %s", run.formulation, exc)
         ctx.extra["errors"] = errors
-        ctx.outputs.finish()
-        if scene.finish:
-            scene.finish(ctx)
-        if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not runner.interrupted():
-            from tisph.video import encode_mp4
+        try:
+            ctx.outputs.finish()
+            if scene.finish:
+                scene.finish(ctx)
+            if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not runner.interrupted():
+                from tisph.video import encode_mp4
 
-            if not args.quiet:
-                print(f"encoding {len(ctx.frames)} frames to {ctx.video} ...", flush=True)
-            encode_mp4(ctx.frames, ctx.video, fps=params["run.fps"])
+                if not args.quiet:
+                    print(f"encoding {len(ctx.frames)} frames to {ctx.video} ...", flush=True)
+                encode_mp4(ctx.frames, ctx.video, fps=params["run.fps"])
+        except WriteError as exc:
+            if code != EXIT_OUTPUT:
+                print(f"error: {exc}", file=sys.stderr)
+                for run in runs:
+                    run.status = f"failed: {exc}"
+            code = EXIT_OUTPUT
         if runner.interrupted() and code in (0, EXIT_INTERRUPTED):
             for run in runs:
                 run.status = "interrupted"
             code = EXIT_INTERRUPTED
         wall = time.perf_counter() - wall0
-        summary = write_summary(ctx, wall)
+        try:
+            summary = write_summary(ctx, wall)
+        except WriteError as exc:
+            print(f"error: {exc}; {kept_outputs(out)}", file=sys.stderr)
+            return EXIT_OUTPUT
         if not args.quiet:
             for form, errs in errors.items():
                 text = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in errs.items())

@@ -5,6 +5,7 @@ import argparse
 
 EXIT_BAD_INPUT = 2
 EXIT_UNSTABLE = 1
+EXIT_OUTPUT = 3  # an output could not be written (a full disk, a path that is not writable)
 EXIT_INTERRUPTED = 130
 
 

@@ -4,9 +4,13 @@ The scene names its reference with the parameter ``<scene>.grid_reference``: ``a
 shipped file of its variant, where one is shipped and was computed with the run's set-up),
 ``none``, or a file.  At each of the reference's field times that the run reaches (and that
 ``<scene>.field_times`` lists) every run's density is interpolated to the reference's cells
-(:func:`tisph.analysis.grid_field.shepard_density`) and recorded as the series ``field_l1`` and
-``mixed_area`` (saved in snapshots, so a restart keeps them); :func:`field_errors` turns them
-into summary.json's figures.
+(:func:`tisph.analysis.grid_field.shepard_density`) and recorded as the series ``field_l1`` and,
+where the scene has two phases (KH), ``mixed_area``, ``density_pdf`` (the fraction of cells in
+each of ``PDF_BINS`` density bins from ``PDF_MARGIN`` of the jump below the light phase to as far
+above the dense one) and ``pdf_l1`` (sum over the bins of |pdf - pdf_grid|: 0 for the grid's
+distribution, 2 for one with no overlap); they are saved in snapshots, so a restart keeps them.
+:func:`field_errors` turns the scalars into summary.json's figures, :func:`pdf_summary` puts the
+distributions beside the grid's.
 """
 from __future__ import annotations
 
@@ -18,6 +22,14 @@ from typing import Optional
 log = logging.getLogger(__name__)
 
 AUTO, NONE = "auto", "none"
+PDF_BINS = 24
+PDF_MARGIN = 0.25
+
+
+def pdf_range(phases) -> tuple:
+    """The density range of the PDFs: the two phases' densities widened by PDF_MARGIN of the jump."""
+    lo, hi = min(phases), max(phases)
+    return lo - PDF_MARGIN * (hi - lo), hi + PDF_MARGIN * (hi - lo)
 
 
 @functools.lru_cache(maxsize=8)
@@ -58,7 +70,7 @@ def record_fields(ctx, ref, times, phases=None) -> None:
     phases' densities), its mixed_area (module docstring)."""
     import numpy as np
 
-    from tisph.analysis.grid_field import field_l1, mixed_fraction, shepard_density
+    from tisph.analysis.grid_field import density_pdf, field_l1, mixed_fraction, shepard_density
 
     t = ctx.time
     if ref is None or not any(abs(t - s) <= 1e-9 * max(1.0, s) for s in times):
@@ -78,6 +90,10 @@ def record_fields(ctx, ref, times, phases=None) -> None:
         run.record("field_l1", t, field_l1(field, grid))
         if phases is not None:
             run.record("mixed_area", t, mixed_fraction(field, *phases))
+            pdf = density_pdf(field, *pdf_range(phases), bins=PDF_BINS)
+            reference = density_pdf(grid, *pdf_range(phases), bins=PDF_BINS)
+            run.record("density_pdf", t, pdf)
+            run.record("pdf_l1", t, float(np.abs(np.subtract(pdf, reference)).sum()))
 
 
 def _time_key(t: float) -> str:
@@ -91,7 +107,7 @@ def field_errors(run, ref, amplitude: str = "", key=_time_key) -> dict:
     if ref is None:
         return {}
     errors = {}
-    for name in ("field_l1", "mixed_area"):
+    for name in ("field_l1", "mixed_area", "pdf_l1"):
         for t, value in run.series.get(name, []):
             errors[f"{name}_{key(t)}"] = float(value)
     if amplitude:
@@ -101,6 +117,25 @@ def field_errors(run, ref, amplitude: str = "", key=_time_key) -> dict:
                 if grid_value:
                     errors[f"grid_rel_error_{amplitude}_{key(t)}"] = abs(float(value) / grid_value - 1.0)
     return errors
+
+
+def pdf_summary(runs, ref, phases) -> dict:
+    """summary.json's density PDFs: the bin edges, and at each field time the grid's and every
+    run's fractions of cells per bin."""
+    import numpy as np
+
+    from tisph.analysis.grid_field import density_pdf
+
+    if ref is None:
+        return {}
+    edges = np.linspace(*pdf_range(phases), PDF_BINS + 1).tolist()
+    at = {}
+    for t, field in zip(ref.field_times, ref.density):
+        entry = {run.formulation: value for run in runs for s, value in run.series.get("density_pdf", [])
+                 if abs(s - float(t)) <= 1e-9}
+        if entry:
+            at[f"{float(t):g}"] = dict(grid=density_pdf(field, *pdf_range(phases), bins=PDF_BINS), **entry)
+    return {"edges": edges, "at": at}
 
 
 def reference_summary(ref, phases=None, amplitude: str = "") -> dict:

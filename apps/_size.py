@@ -1,4 +1,4 @@
-"""Size before work: a scene run's particle count, memory and time, known before it generates anything.
+"""Size before work: a scene run's particle count, memory and wall time, known before it generates anything.
 
 The particle count comes from the scene's own initial state at a small probe resolution
 (``PROBE_N`` particles per unit length, or n itself when smaller), scaled by (n / n_probe)^d:
@@ -6,24 +6,55 @@ every scene places its particles on lattices, so the count grows as n^d to withi
 of a few lattice rows (2% for KH at the default n = 64, 1% for the blob at n = 48).
 Memory: the count times ``BYTES_PER_PARTICLE`` of the dimension, the growth of the process's
 resident memory per particle measured by ``benchmarks/bench_engine.py`` (Taichi fields of the
-store and grid, host copies of the state, the runtime), rounded up.  Time: particles times steps
-times ``US_PER_PARTICLE_STEP`` plus ``STEP_OVERHEAD_S`` per step, with the steps from the probe
-state's CFL time step (signal speed 2 c + |v|) scaled by n_probe / n and by ``STEP_FACTOR``: the
-time step falls as the flow develops (shocks, mixing), by 1.4x over KH and the square to 3x in
-the blob at n = 48 (docs/results/report/report.csv).  A rough figure, printed as such.
+store and grid, host copies of the state, the runtime), rounded up.
+
+Wall time: from the cost table ``costs.json`` beside this module, which
+``benchmarks/bench_costs.py`` measures by running every scene at its defaults with each
+formulation of ``tisph.formulations.COMPARE``, cold (kernels compile) and warm.  Per
+formulation it holds the steps, the microseconds per particle-step, the frames' cost, the fixed
+cost (initial state, first passes, snapshots, video) and the compilation.  A run at other
+settings scales from there: the steps as n t_end (the time step falls as h, so as 1 / n), the
+stepping as particles x steps, the frames as their count and pixels; a formulation the table
+lacks takes its family's (``standard-gradh`` -> ``standard``, ``energy-seed`` -> ``energy``).
+The figures hold for the machine the table was measured on (its core count is in the table);
+numerics other than the scene's defaults change the cost per step, which the estimate says.
 """
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
 from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
 
+COSTS_PATH = Path(__file__).with_name("costs.json")
 PROBE_N = 32
 BYTES_PER_PARTICLE = {1: 700, 2: 1000, 3: 1300}
-US_PER_PARTICLE_STEP = {1: 1.0, 2: 1.3, 3: 2.3}
 STEP_OVERHEAD_S = 1e-3  # kernel launches and Python per step, what small runs spend (report --quick)
-STEP_FACTOR = 1.5
+MAX_FILES = 10_000  # outputs (diagnostics and frames) or snapshots a run may write
+IMAGE_BYTES_PER_PIXEL = 8  # a frame's float64 image grid (run.resolution = 30000: 6.7 GiB, measured)
+
+
+@lru_cache(maxsize=1)
+def cost_table() -> dict:
+    """The measured cost table (``benchmarks/bench_costs.py``); empty where it is missing."""
+    try:
+        return json.loads(COSTS_PATH.read_text())
+    except FileNotFoundError:
+        return {"scenes": {}}
+
+
+def cost_entry(scene_name: str, formulation: str) -> dict | None:
+    """The table's row of ``scene_name`` with the cost of ``formulation`` (or its family's) under
+    ``cost``; None for a scene or formulation the table does not hold (a scene of a user's own)."""
+    row = cost_table()["scenes"].get(scene_name)
+    if row is None:
+        return None
+    measured = row["formulations"]
+    family = formulation if formulation in measured else formulation.split("-")[0]
+    return dict(row, cost=measured[family]) if family in measured else None
 
 
 @dataclass(frozen=True)
@@ -31,11 +62,22 @@ class RunSize:
     particles: int
     bytes: int
     steps: int
-    seconds: float
+    seconds: float | None  # expected wall time with the kernels in the offline cache (None: not measured)
+    compile_seconds: float  # what compiling them adds on a first run
+    numerics_as_measured: bool = True
+    outputs: int = 0  # output times (diagnostics, and frames where drawn), t = 0 included
+    snapshots: int = 0  # snapshot files, the final one included
+    image_bytes: int = 0  # one frame's image (0 without frames)
 
     def describe(self) -> str:
-        return (f"about {self.particles:,} particles, {format_bytes(self.bytes)} of memory, "
-                f"about {self.steps:,} steps and {_duration(self.seconds)} (rough)")
+        text = f"about {self.particles:,} particles, {format_bytes(self.bytes)} of memory"
+        if self.seconds is None:
+            return text + "; no measured cost for this scene (benchmarks/bench_costs.py), so no time estimate"
+        text += (f", about {self.steps:,} steps; expected wall time about {_duration(self.seconds)} (about "
+                 f"{_duration(self.seconds + self.compile_seconds)} on a first run, while the kernels compile)")
+        if not self.numerics_as_measured:
+            text += "; measured with the scene's default numerics, yours differ"
+        return text
 
 
 def format_bytes(nbytes: float) -> str:
@@ -68,8 +110,8 @@ def available_memory() -> int | None:
         return None
 
 
-def estimate(scene, params, runs: int = 1) -> RunSize:
-    """The size of ``runs`` simulations of ``scene`` at ``params`` (``--compare``: 2)."""
+def estimate(scene, params, formulations) -> RunSize:
+    """The size of one run of ``scene`` at ``params`` for each of ``formulations`` (``--compare``: two)."""
     n = params["run.n"]
     dim = scene.dim(params)
     probe_n = min(n, PROBE_N)
@@ -81,17 +123,60 @@ def estimate(scene, params, runs: int = 1) -> RunSize:
     finally:
         quiet.setLevel(level)
     particles = int(round(state.n * (n / probe_n) ** dim))
-    gamma = params[scene.gamma_key] if scene.gamma_key else 5.0 / 3.0
-    c = (gamma * (gamma - 1.0) * state.u) ** 0.5
-    speed = (state.v ** 2).sum(axis=1) ** 0.5
-    dt_probe = params["sph.cfl"] * float((0.5 * state.h / (2.0 * c + speed)).min())
-    dt = dt_probe * probe_n / n
-    steps = max(1, int(math.ceil(STEP_FACTOR * params["run.t_end"] / dt))) if params["run.t_end"] > 0 else 1
-    if params["run.max_steps"]:
-        steps = min(steps, params["run.max_steps"])
-    seconds = runs * steps * (particles * US_PER_PARTICLE_STEP[dim] * 1e-6 + STEP_OVERHEAD_S)
-    return RunSize(particles=particles, bytes=runs * particles * BYTES_PER_PARTICLE[dim], steps=steps,
-                   seconds=seconds)
+    steps_total, seconds, compile_seconds = 0, 0.0, 0.0
+    rows = [cost_entry(scene.name, formulation) for formulation in formulations]
+    if rows and rows[0] is not None and n == rows[0]["n"] and _initial_state_as_measured(scene, params):
+        particles = rows[0]["cost"]["particles"]  # the measured count, exact at the scene's defaults
+    for row in rows:
+        if row is None:
+            seconds = None
+            break
+        cost = row["cost"]
+        steps = _steps(cost["steps"] * (n / row["n"]) * (params["run.t_end"] / row["t_end"]), params)
+        frames = 0.0
+        if scene.has_frames and params["run.frames"]:
+            frames = cost["frames"] * (params["run.t_end"] / row["t_end"]) * (row["output_dt"] / params["run.output_dt"])
+        pixels = (params["run.resolution"] / row["resolution"]) ** 2
+        seconds += (cost["fixed_seconds"] * max(1.0, particles / cost["particles"])
+                    + steps * (particles * cost["us_per_particle_step"] * 1e-6 + STEP_OVERHEAD_S)
+                    + frames * pixels * cost["seconds_per_image"])
+        compile_seconds += cost["compile_seconds"]
+        steps_total = max(steps_total, steps)
+    if seconds is not None and params["run.max_wall_seconds"]:
+        seconds = min(seconds, params["run.max_wall_seconds"])
+    as_measured = all(params.is_default(key) for key in params if key.startswith("sph.") and key != "sph.formulation")
+    outputs, snapshots = output_counts(params, len(formulations))
+    image = 0
+    if scene.has_frames and params["run.frames"]:
+        aspect = float(state.box[1] / state.box[0]) if dim > 1 else 1.0
+        image = int(IMAGE_BYTES_PER_PIXEL * params["run.resolution"] ** 2 * aspect)
+    return RunSize(particles=particles, bytes=len(formulations) * particles * BYTES_PER_PARTICLE[dim] + image,
+                   steps=steps_total, seconds=seconds, compile_seconds=compile_seconds,
+                   numerics_as_measured=as_measured, outputs=outputs, snapshots=snapshots, image_bytes=image)
+
+
+def output_counts(params, runs: int = 1) -> tuple:
+    """(output times, snapshot files) of a run to run.t_end: every run.output_dt from t = 0, and
+    every run.snapshot_dt plus the final one for each of ``runs`` formulations."""
+    t_end = params["run.t_end"]
+    outputs = int(math.floor(t_end / params["run.output_dt"] + 1e-9)) + 1
+    snapshots = 0
+    if params["run.snapshots"]:
+        dt = params["run.snapshot_dt"]
+        snapshots = runs * ((int(math.floor(t_end / dt + 1e-9)) if dt > 0 else 0) + 1)
+    return outputs, snapshots
+
+
+def _initial_state_as_measured(scene, params) -> bool:
+    """Whether every parameter of the scene's own section holds its default (the table's state)."""
+    prefix = scene.name + "."
+    return all(params.is_default(key) for key in params if key.startswith(prefix))
+
+
+def _steps(expected: float, params) -> int:
+    """``expected`` steps as a count, at least 1 and at most run.max_steps."""
+    steps = max(1, int(math.ceil(expected)))
+    return min(steps, params["run.max_steps"]) if params["run.max_steps"] else steps
 
 
 def _with_n(params, n: int):

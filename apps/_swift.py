@@ -16,7 +16,7 @@ ANALYSED = "swift"
 
 def _start_state(scene, params):
     """(state, config) of the scene's one formulation at t = 0, as a run would start."""
-    from ._cli import sim_config
+    from ._runs import sim_config
 
     formulation = params["sph.formulation"]
     config = sim_config(scene, params, formulation)
@@ -60,7 +60,7 @@ def analyse_scene(scene, params, args) -> int:
     from tisph.run import Run
     from tisph.simulation import Simulation
 
-    from ._cli import RunContext, sim_config, write_summary
+    from ._runs import RunContext, sim_config, write_summary
     from ._outputs import SceneOutputs
 
     wall0 = time.perf_counter()
@@ -76,15 +76,21 @@ def analyse_scene(scene, params, args) -> int:
     run = None
     ctx = None
     outputs = None
+    first_totals = None
     for index, path in enumerate(paths):
         try:
             state = swift.read_state(path, kernel=params["sph.kernel"])
         except ValueError as exc:
             raise BadInput(f"--analyse: {exc}") from None
+        if index == 0:
+            _check_scene_geometry(scene, params, state, path)
         if run is not None:
             run.sim.close()
         sim = Simulation(state, config)
         sim.initialise()
+        if first_totals is None:
+            first_totals = sim.initial_totals
+        sim.initial_totals = first_totals  # conservation: the drift from the first file to this one
         if run is None:
             run = Run(ANALYSED, sim)
             ctx = RunContext(scene, params, out, [run])
@@ -94,6 +100,10 @@ def analyse_scene(scene, params, args) -> int:
     errors = {ANALYSED: scene.evaluate(run, params)}
     ctx.extra["errors"] = errors
     ctx.extra.setdefault("summary", {}).update(analysed=str(args.analyse), files=[str(p) for p in paths])
+    # SWIFT's snapshots record neither its steps nor its timings: left out, not reported as 0
+    ctx.extra["not_measured"] = ("steps", "microseconds_per_particle_step", "step_seconds",
+                                 "density_passes_per_step", "density_sums_per_step", "min_dt", "guards",
+                                 "guard_first", "h_unconverged_steps", "seconds", "snapshot_seconds")
     outputs.finish()
     if scene.finish:
         scene.finish(ctx)
@@ -103,6 +113,20 @@ def analyse_scene(scene, params, args) -> int:
         text = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in errors[ANALYSED].items())
         print(f"{scene.name} [{ANALYSED}, {len(paths)} files]: {text or 'no error defined'}; wrote {out}", file=sys.stdout)
     return 0
+
+
+def _check_scene_geometry(scene, params, state, path) -> None:
+    """BadInput unless the analysed files have the scene's dimension and box (snapshots of
+    another scene would otherwise be scored against this one's reference)."""
+    import numpy as np
+
+    from ._size import PROBE_N, _with_n
+
+    probe = scene.build(_with_n(params, min(params["run.n"], PROBE_N)))
+    dim = scene.dim(params)
+    if state.dim != dim or not np.allclose(state.box, probe.box, rtol=1e-9):
+        raise BadInput(f"--analyse: {path} is a {state.dim}D box {np.round(state.box, 6).tolist()}, not the "
+                       f"{scene.name} scene's {dim}D box {np.round(probe.box, 6).tolist()}: another scene's files?")
 
 
 class _At:

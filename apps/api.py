@@ -46,6 +46,8 @@ class SceneRun:
             self.scene = importlib.import_module(f"tisph.apps.{name}").SCENE
         except ImportError:
             raise ValueError(f"unknown scene {name!r}") from None
+        if not isinstance(compare, bool):
+            raise ValueError(f"compare must be True or False, got {compare!r}")
         params = self.scene.parameters()
         snapshot = _cli.load_restart(self.scene, params, str(restart)) if restart is not None else None
         for key, value in (set or {}).items():
@@ -54,7 +56,7 @@ class SceneRun:
                            ("run.t_end", t_end)):
             if value is not None:
                 params.set(key, value, source="script")
-        params.set("run.compare", bool(compare), source="script")
+        params.set("run.compare", compare, source="script")
         params.set("run.precision", precision, source="script")
         params.set("run.frames", False, source="script")
         _cli.validate_common(self.scene, params)
@@ -62,7 +64,10 @@ class SceneRun:
             self.scene.validate(params)
         if snapshot is not None:
             _cli.check_restart(self.scene, params, snapshot)
+        if snapshot is None:  # the command line's size check: a run too large is refused, not started
+            _cli.check_size(self.scene, params, _cli.run_formulations(params), dry_run=False)
         self.params = params
+        self._closed = False
         backend.init(precision=precision)
         self._scratch = None
         if out is None:
@@ -82,8 +87,13 @@ class SceneRun:
         self.ctx.time, self.ctx.output_index = self.runner.time, self.runner.output_index
 
     # -- stepping ---------------------------------------------------------------------------
+    def _open(self) -> None:
+        if self._closed:
+            raise RuntimeError(f"this {self.scene.name} run is closed: build a new one with tisph.scene()")
+
     @property
     def time(self) -> float:
+        self._open()
         return min(run.sim.time for run in self.ctx.runs)
 
     def advance(self, t: float, max_steps: int = 0) -> bool:
@@ -93,6 +103,7 @@ class SceneRun:
 
         Where ``t`` is an output time k output_dt to within 1e-12, the run stops at k output_dt
         as the command line does (0.15 is 6 x 0.025 = 0.15000000000000002 there)."""
+        self._open()
         if not math.isfinite(t) or t < self.time:
             raise ValueError(f"advance to t = {t!r}: must be finite and >= the current time {self.time:g}")
         self.runner.max_steps = int(max_steps)
@@ -102,15 +113,18 @@ class SceneRun:
     @property
     def simulations(self) -> dict:
         """{formulation: tisph.simulation.Simulation}."""
+        self._open()
         return {run.formulation: run.sim for run in self.ctx.runs}
 
     def errors(self) -> dict:
         """{formulation: the scene's errors now}, the ``errors`` of summary.json."""
+        self._open()
         return {run.formulation: self.scene.evaluate(run, self.params) for run in self.ctx.runs}
 
     def series(self, name: str) -> dict:
         """{formulation: [(t, value), ...]} of a diagnostic the scene records at output times
         (KH: "M"; blob: "cloud_mass")."""
+        self._open()
         return {run.formulation: list(run.series.get(name, [])) for run in self.ctx.runs}
 
     def _sim(self, formulation: Optional[str]):
@@ -146,10 +160,8 @@ class SceneRun:
             self.ctx.out, parameters=self.params.flat_colon(), code={"Scene": self.scene.name},
             meta={"scene": self.scene.name})
         index = run.snapshot_index
-        written = writer.write(run, path=path)
+        written = writer.write(run, path=path)  # tisph.atomic.WriteError where it cannot
         run.snapshot_index = index  # a snapshot taken from a script does not renumber the run's own
-        if written is None:
-            raise OSError(f"could not write snapshot {path}")
         return written
 
     def export_swift(self, directory) -> object:
@@ -160,6 +172,7 @@ class SceneRun:
 
         from ._swift import _start_state
 
+        self._open()
         if self.params["run.compare"]:
             raise ValueError("export_swift exports one formulation: build the run without compare")
         state, config = _start_state(self.scene, self.params)
@@ -168,7 +181,11 @@ class SceneRun:
                             snapshot_dt=self.params["run.snapshot_dt"] if self.params["run.snapshots"] else 0.0)
 
     def close(self) -> None:
-        """Give the engines back (done on garbage collection anyway) and remove the scratch directory."""
+        """Give the engines back (done on garbage collection anyway) and remove the scratch directory;
+        any later call raises RuntimeError (closing twice is harmless)."""
+        if self._closed:
+            return
+        self._closed = True
         for run in self.ctx.runs:
             run.sim.close()
         if self._scratch is not None:

@@ -23,14 +23,14 @@ defaults.  The run ends at ``blob.t_end_tau`` = 4 tau_KH, with outputs every
 
 Diagnostic (:mod:`tisph.analysis.cloud`): the surviving cloud fraction, the mass of the gas with
 rho > 0.64 rho_cloud and T < 0.9 T_wind (T proportional to u), normalised to its t = 0 value, at
-every output time, with rho the SPH density of the formulation (eq. 1 for standard SPH, eq. 17
-for the energy form).  DIR/cloud_fraction.csv has the header
+every output time, with rho the SPH density of the formulation (eq. 1 for standard SPH, sum_j m_j W(r_ij, H_i) for
+the energy form, eq. 17 for energy-seed).  DIR/cloud_fraction.csv has the header
 ``t,t_over_tau_kh,<formulation>[,<formulation>]``; DIR/cloud_fraction.png plots it against
 t / tau_KH (``--compare`` runs standard and energy SPH from the same initial state).  The named
 figures in summary.json ``errors``: ``fraction_t<k>tau`` (the fraction at k tau_KH, k from
 ``blob.report_times``) and ``t_half_tau`` (the first time, in tau_KH, that the fraction falls to
-one half), each only when the run got that far.  (In the energy form rho = q / u, so at the
-ambient pressure the density cut is itself a temperature cut, u < u_cloud / 0.64.)  For
+one half), each only when the run got that far.  (In energy-seed rho = q / u, so at the
+ambient pressure the density cut is itself a temperature cut, u < u_cloud / 0.64; not in energy.)  For
 orientation: grid codes destroy the cloud within about 2-3 tau_KH, classic SPH keeps a large
 fraction far longer.
 
@@ -459,12 +459,12 @@ SCENE = Scene(
     defaults={
         "run.n": DEFAULT_N[2], **_default_times(), "run.fps": 20,
         "sph.kernel": "wendland_c4", "sph.eta": 1.74, "sph.alpha": 1.0, "sph.balsara": True,
-        "blob.dim": Param(2, 'dimension: 2 or 3'), "blob.chi": Param(10.0, 'cloud over wind density (and wind over cloud temperature)'), "blob.mach": Param(2.7, 'Mach number of the wind (wind sound speed)'), "blob.radius": Param(0.1, 'cloud radius R'), "blob.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'),
-        "blob.rho_wind": Param(1.0, 'wind density'), "blob.pressure": Param(1.0, 'the uniform pressure'), "blob.length": Param(16.0, 'tunnel length along the wind, in R'), "blob.width": Param(8.0, 'tunnel width across the wind, in R'),
-        "blob.upstream": Param(4.0, "distance of the cloud centre from the tunnel's upstream end, in R"), "blob.lattice": Param("cubic", 'particle lattice of wind and cloud'), "blob.separation": Param(0.5, 'wind particles closer than this many wind spacings to a cloud particle are removed'),
-        "blob.t_end_tau": Param(4.0, 'end time in units of tau_KH (sets run.t_end unless given)'), "blob.output_dt_tau": Param(0.05, 'output interval in units of tau_KH (sets run.output_dt unless given)'),
-        "blob.rho_threshold": Param(0.64, 'cloud cut: rho above this times the cloud density'), "blob.temperature_threshold": Param(0.9, 'cloud cut: T below this times the wind temperature'), "blob.report_times": Param("1,2,3", 't / tau_KH at which the surviving fraction is reported, comma-separated'),
-        "blob.vmin": Param(0.5, 'lower colour limit of the log-density frames, in wind densities'), "blob.vmax": Param(30.0, 'upper colour limit of the log-density frames'), "blob.column_vmin": Param(0.3, '3D: lower colour limit of the column-density frames'), "blob.column_vmax": Param(6.0, '3D: upper colour limit of the column-density frames'),
+        "blob.dim": Param(2, 'dimension: 2 or 3', at_least=2, at_most=3), "blob.chi": Param(10.0, 'cloud over wind density (and wind over cloud temperature)', above=0.0), "blob.mach": Param(2.7, 'Mach number of the wind (wind sound speed)', at_least=0.0), "blob.radius": Param(0.1, 'cloud radius R', above=0.0), "blob.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1', above=1.0),
+        "blob.rho_wind": Param(1.0, 'wind density', above=0.0), "blob.pressure": Param(1.0, 'the uniform pressure', above=0.0), "blob.length": Param(16.0, 'tunnel length along the wind, in R', above=0.0), "blob.width": Param(8.0, 'tunnel width across the wind, in R', above=0.0),
+        "blob.upstream": Param(4.0, "distance of the cloud centre from the tunnel's upstream end, in R", above=0.0), "blob.lattice": Param("cubic", 'particle lattice of wind and cloud'), "blob.separation": Param(0.5, 'wind particles closer than this many wind spacings to a cloud particle are removed', at_least=0.0),
+        "blob.t_end_tau": Param(4.0, 'end time in units of tau_KH (sets run.t_end unless given)', at_least=0.0), "blob.output_dt_tau": Param(0.05, 'output interval in units of tau_KH (sets run.output_dt unless given)', above=0.0),
+        "blob.rho_threshold": Param(0.64, 'cloud cut: rho above this times the cloud density', above=0.0), "blob.temperature_threshold": Param(0.9, 'cloud cut: T below this times the wind temperature', above=0.0), "blob.report_times": Param("1,2,3", 't / tau_KH at which the surviving fraction is reported, comma-separated'),
+        "blob.vmin": Param(0.5, 'lower colour limit of the log-density frames, in wind densities', above=0.0), "blob.vmax": Param(30.0, 'upper colour limit of the log-density frames', above=0.0), "blob.column_vmin": Param(0.3, '3D: lower colour limit of the column-density frames', above=0.0), "blob.column_vmax": Param(6.0, '3D: upper colour limit of the column-density frames', above=0.0),
         "blob.grid_reference": Param(_grid_reference.AUTO, "2D: grid-code reference of the cloud fraction and "
                                      "the density field: auto (the shipped one, docs/reference.md), none, or a "
                                      "file of tisph reference"),

@@ -113,14 +113,14 @@ SCENE = Scene(
     dim=lambda params: 1,
     defaults={
         "run.n": 400, "run.t_end": 1.0, "run.output_dt": 1.0,
-        "contact.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'), "contact.density_ratio": Param(4.0, 'density of the dense side over the light side'), "contact.pressure": Param(1.0, 'the uniform pressure of both sides'),
-        "contact.constant_h": Param(False, "one H for every particle, held fixed (the seed's constant-h experiment)"), "contact.h_factor": Param(1.0, "with constant_h: H = the light side's support radius times this, > 0"),
+        "contact.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1', above=1.0), "contact.density_ratio": Param(4.0, 'density of the dense side over the light side', above=0.0), "contact.pressure": Param(1.0, 'the uniform pressure of both sides', above=0.0),
+        "contact.constant_h": Param(False, "one H for every particle, held fixed (the seed's constant-h experiment)"), "contact.h_factor": Param(1.0, "with constant_h: H = the light side's support radius times this, > 0", above=0.0),
         "contact.start": Param("sharp", "initial state: sharp (the step) or relaxed (each formulation's own uniform-pressure equilibrium)"),
         "contact.relax_cycles": Param(600, "with start = relaxed: relaxation cycles, each of contact.relax_steps free steps from rest", at_least=1),
         "contact.relax_steps": Param(4, "with start = relaxed: steps per relaxation cycle", at_least=1),
     },
     build=build, evaluate=evaluate, validate=validate, finish=finish, prepare=prepare,
-    prepare_status=prepare_status, gamma_key="contact.gamma",
+    prepare_status=prepare_status, gamma_key="contact.gamma", outputs=("profile.png",),
 )
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ import math
 import os
 import subprocess
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -210,6 +211,27 @@ def _finished(run_dir: Path) -> bool:
         return False
 
 
+class RunProgress:
+    """One line per finished run: which run (formulation and column), its time and status, the
+    elapsed time and the time left at the mean pace so far (runs differ in cost, so a rough figure)."""
+
+    def __init__(self, total: int, out: Path, quiet: bool):
+        self.total, self.out, self.quiet = total, out, quiet
+        self.done = 0
+        self.start = time.perf_counter()
+
+    def finished(self, run_dir: Path, seconds: float) -> None:
+        self.done += 1
+        if self.quiet:
+            return
+        formulation, name = run_dir.relative_to(self.out / "runs").parts[:2]
+        status = "ok" if _finished(run_dir) else (_failure(run_dir) or "no result")
+        elapsed = time.perf_counter() - self.start
+        left = elapsed / self.done * (self.total - self.done)
+        print(f"[{self.done}/{self.total}] {formulation} {name.replace('_', ' ')}: {seconds:.0f} s, {status}"
+              f"   (elapsed {elapsed:.0f} s, about {left:.0f} s left)", flush=True)
+
+
 def build_table(formulations: list, out: Path, quick: bool, jobs: int, in_process: bool, quiet: bool,
                 resume: bool = False) -> list:
     """Run every column for every formulation (with ``resume``, only those without a result);
@@ -220,16 +242,21 @@ def build_table(formulations: list, out: Path, quick: bool, jobs: int, in_proces
             run_dir = run_dir_of(out, f, col, quick)
             if run_dir not in todo and not (resume and _finished(run_dir)):
                 todo[run_dir] = _command(col, f, run_dir, quick, in_process)
+    progress = RunProgress(len(todo), out, quiet)
     if in_process:
         for run_dir, (module, argv) in todo.items():
+            t0 = time.perf_counter()
             _run(module, argv, run_dir, True)
+            progress.finished(run_dir, time.perf_counter() - t0)
     else:
+        def timed(item):
+            t0 = time.perf_counter()
+            _run(item[1][0], item[1][1], item[0], False)
+            return item[0], time.perf_counter() - t0
+
         with ThreadPoolExecutor(max_workers=jobs) as pool:
-            done = 0
-            for _ in pool.map(lambda item: _run(item[1][0], item[1][1], item[0], False), todo.items()):
-                done += 1
-                if not quiet:
-                    print(f"[{done}/{len(todo)}] runs finished", flush=True)
+            for run_dir, seconds in pool.map(timed, todo.items()):
+                progress.finished(run_dir, seconds)
     rows = []
     for f in formulations:
         row = {"formulation": f}

@@ -8,8 +8,9 @@ piecewise-exponential ramps of width L = 0.025, seed vy = 0.01 sin(4 pi x).
 them.  ``--n`` is the number of particles per unit length in the low-density layer.
 
 Diagnostic: the McNally mode amplitude M(t) (their eqs. 6-9, :mod:`tisph.analysis.kh_amplitude`)
-at every output time, with V_i the formulation's volume element (m/rho for standard SPH, U/q for
-the energy form, i.e. m/rho with rho = m q / U, Makino 2010 eq. 17).  DIR/amplitude.csv has the header
+at every output time, with V_i = m_i / rho_i and the formulation's rho_i (store.rho: sum_j m_j Wbar_ij
+for standard SPH, sum_j m_j W(r_ij, H_i) for energy and standard-gradh, m q / U, Makino 2010 eq. 17,
+for energy-seed, whose V_i is then U/q).  DIR/amplitude.csv has the header
 ``t,<formulation>[,<formulation>]`` (one column per run; ``--compare`` gives
 ``t,standard,energy``), DIR/amplitude.png plots it.  Errors in summary.json:
 
@@ -98,7 +99,8 @@ def build(params):
 
 def run_amplitude(sim) -> float:
     """M of McNally et al. 2012 (eq. 9) of a run, with the formulation's volume element V_i = m_i / rho_i
-    (rho from eq. 1 for standard SPH, from eq. 17 for the energy form, so V_i = U_i / q_i there)."""
+    (rho from eq. 1 for standard SPH, sum_j m_j W(r_ij, H_i) for energy and standard-gradh, eq. 17 for
+    energy-seed, so V_i = U_i / q_i only there)."""
     state = sim.state()
     rho = sim.derived()["rho"]
     return mode_amplitude(state.x[:, 0], state.x[:, 1], state.v[:, 1], state.m / rho)
@@ -239,6 +241,7 @@ def finish(ctx) -> None:
                            "growth_rate_vortex_sheet": sheet_growth_rate(params)},
              "grid_reference": _grid_reference.reference_summary(grid_reference(params), _phases(params),
                                                                  amplitude="M"),
+             "density_pdf": _grid_reference.pdf_summary(ctx.runs, grid_reference(params), _phases(params)),
              "kh": {"variant": params["kh.variant"], "lattice": params["kh.lattice"],
                     "eta": params["sph.eta"], "alpha": params["sph.alpha"],
                     "balsara": params["sph.balsara"]}}
@@ -296,10 +299,10 @@ SCENE = Scene(
         "run.n": 64, "run.t_end": 2.0, "run.output_dt": 0.025, "run.fps": 20,
         "sph.kernel": "wendland_c4", "sph.eta": 2.0, "sph.alpha": 0.8, "sph.balsara": True,
         "sph.alpha_switch": True, "sph.alpha_min": 0.1, "sph.gradient": "linear", "sph.reconstruct": "linear",
-        "kh.variant": Param("mcnally", 'initial layers: mcnally (smoothed, McNally et al. 2012) or sharp (step interfaces)'), "kh.lattice": Param("hexagonal", 'particle lattice: hexagonal or square'), "kh.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'),
-        "kh.pressure": Param(2.5, 'the uniform pressure'), "kh.rho1": Param(1.0, 'density of the outer layers'), "kh.rho2": Param(2.0, 'density of the middle layer'), "kh.v1": Param(0.5, 'x velocity of the outer layers'), "kh.v2": Param(-0.5, 'x velocity of the middle layer'),
-        "kh.smoothing": Param(0.025, 'width L of the smoothed interfaces (mcnally)'), "kh.amplitude": Param(0.01, 'amplitude of the seed vy = amplitude sin(4 pi x)'), "kh.sharp_seed_width": Param(0.05, 'sharp: width of the band around each interface where the seed acts'),
-        "kh.field": Param("density", 'field of the frames: density, pressure, u, speed (|v|), vx, vy'), "kh.vmin": Param(0.0, 'lower colour limit of the frames (vmin = vmax = 0: from the initial state)'), "kh.vmax": Param(0.0, 'upper colour limit of the frames'), "kh.cmap": Param("viridis", 'colour map of the frames'),
+        "kh.variant": Param("mcnally", 'initial layers: mcnally (smoothed, McNally et al. 2012) or sharp (step interfaces)'), "kh.lattice": Param("hexagonal", 'particle lattice: hexagonal or square'), "kh.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1', above=1.0),
+        "kh.pressure": Param(2.5, 'the uniform pressure', above=0.0), "kh.rho1": Param(1.0, 'density of the outer layers', above=0.0), "kh.rho2": Param(2.0, 'density of the middle layer', above=0.0), "kh.v1": Param(0.5, 'x velocity of the outer layers', any_sign=True), "kh.v2": Param(-0.5, 'x velocity of the middle layer', any_sign=True),
+        "kh.smoothing": Param(0.025, 'width L of the smoothed interfaces (mcnally)', above=0.0), "kh.amplitude": Param(0.01, 'amplitude of the seed vy = amplitude sin(4 pi x)', any_sign=True), "kh.sharp_seed_width": Param(0.05, 'sharp: width of the band around each interface where the seed acts', above=0.0),
+        "kh.field": Param("density", 'field of the frames: density, pressure, u, speed (|v|), vx, vy'), "kh.vmin": Param(0.0, 'lower colour limit of the frames (vmin = vmax = 0: from the initial state)', any_sign=True), "kh.vmax": Param(0.0, 'upper colour limit of the frames', any_sign=True), "kh.cmap": Param("viridis", 'colour map of the frames'),
         "kh.colourbar": Param(True, 'draw a colour bar beside the frames'), "kh.reference": Param("", 'CSV of a reference M(t) to compare with (also --reference FILE)'), "kh.reference_times": Param("1.0,1.5,2.0", 'times at which M is compared with the reference, comma-separated'),
         "kh.grid_reference": Param(_grid_reference.AUTO, "grid-code reference of the density field: auto (the "
                                    "shipped one of the variant, docs/reference.md), none, or a file of "
@@ -308,7 +311,7 @@ SCENE = Scene(
                                                "reference (field_l1, mixed_area), comma-separated"),
         "kh.growth_end": Param(GROWTH_END_AMPLITUDE, "M at which the exponential phase that growth_rate fits ends "
                                                      "(it starts at 1.5 times M's early minimum; raise it with "
-                                                     "kh.amplitude)"),
+                                                     "kh.amplitude)", above=0.0),
     },
     build=build, evaluate=evaluate, validate=validate, finish=finish, on_output=on_output,
     diagnostics=(AMPLITUDE,), frames=FRAMES, add_arguments=add_arguments, apply_arguments=apply_arguments,

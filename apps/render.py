@@ -77,7 +77,27 @@ def _number(text, name: str, kind=float):
 
 
 def _snapshot_files(directory: Path) -> list:
-    return sorted(directory.glob("snapshot_*.hdf5")) or sorted(directory.glob("*_[0-9][0-9][0-9][0-9].hdf5"))
+    """tisph's snapshot_NNNN.hdf5, else SWIFT's <basename>_NNNN.hdf5, of which one file per time
+    (SWIFT can write a second file at its end time; the first one of a time is drawn)."""
+    own = sorted(directory.glob("snapshot_*.hdf5"))
+    return own or _one_per_time(sorted(directory.glob("*_[0-9][0-9][0-9][0-9].hdf5")))
+
+
+def _one_per_time(files: list) -> list:
+    import h5py
+
+    kept, seen = [], set()
+    for path in files:
+        try:
+            with h5py.File(path, "r") as f:
+                t = round(float(np.asarray(f["Header"].attrs["Time"]).reshape(-1)[0]), 12)
+        except (OSError, KeyError):
+            kept.append(path)  # unreadable here: io.load names the problem when it is drawn
+            continue
+        if t not in seen:
+            seen.add(t)
+            kept.append(path)
+    return kept
 
 
 def _panel_directories(directory: Path) -> list:
@@ -138,6 +158,18 @@ def _scene_table(scene: str, name: str) -> dict:
     except ImportError:
         return {}
     return dict(getattr(module, name, {}))
+
+
+def panel_label(snapshot) -> str:
+    """What a panel names: tisph's formulation ("energy SPH"), or for another code's snapshot
+    (SWIFT's) the code and the scheme its HydroScheme group names ("SWIFT: Pressure-Energy SPH")."""
+    from tisph.formulations import FORMULATIONS
+
+    scheme = snapshot.scheme.get("scheme")
+    if scheme in FORMULATIONS:
+        return f"{scheme} SPH"
+    code = str(snapshot.code.get("Code", "")) or "SWIFT"
+    return f"{code}: {scheme or 'unknown scheme'}"
 
 
 def _config_from_scheme(snapshot):
@@ -275,7 +307,7 @@ def render_snapshots(columns, *, field=None, resolution=None, vmin=None, vmax=No
                 image = panel.renderer.render(settings["field"], settings["resolution"], z=z)
             seconds["image"] += panel.renderer.last_seconds
             images.append(image)
-            labels.append([f"t = {sim.time:.2f}", f"{sim.config.formulation} SPH"])
+            labels.append([f"t = {sim.time:.2f}", panel_label(snapshot)])
         if reference is not None:
             images.append(_reference_image(reference, sim.time, images[0].shape))
             rows, cols = reference.density.shape[1:]

@@ -27,8 +27,8 @@ Error and wall time come from each run's summary.json.  The error of a scene (``
 * blob: |f - f_grid| of the surviving cloud fraction f at 2 tau_KH against the shipped grid
   reference (``grid_fraction_error_t2tau``), and |f - f_finest| against the finest rung.
 
-Writes DIR/report.md (one table per scene, and which formulation has the lowest error at equal
-run time), DIR/report.csv (one row per scene, formulation and rung) and DIR/<scene>.png (error
+Writes DIR/report.md (one table per scene, and each formulation's error at one equal run time,
+lowest first), DIR/report.csv (one row per scene, formulation and rung) and DIR/<scene>.png (error
 against run time, log-log, one curve per formulation).  The run time is the rung's stepping
 time (``--time step``, the default: the initial density and force passes and every step,
 without start-up, output or compilation) or its wall_seconds (``--time wall``: everything the
@@ -370,6 +370,25 @@ def equal_time_winner(points: dict) -> dict:
     return {"time": T, "errors": errors, "winner": winner, "method": method}
 
 
+QUICK_CAVEAT = ("quick ladder: tiny resolutions and end times that check the machinery; this ranking "
+                "says nothing about the formulations' accuracy")
+
+
+def verdict_sentence(verdict: dict, plan, basis: str, quick: bool, bold: bool = False) -> str:
+    """What an equal-time comparison found, in words a user can act on: the time compared at, every
+    formulation's error there, lowest first, how it was obtained, and (``quick``) that it is not physics."""
+    if not verdict["winner"]:
+        return "No formulation has two rungs with an error: no equal-time comparison."
+    ranked = sorted(verdict["errors"].items(), key=lambda kv: kv[1])
+    best = f"**{ranked[0][0]}**" if bold else ranked[0][0]
+    detail = ", ".join(f"{k} {v:.3g}" for k, v in ranked[1:])
+    how = ("log-log interpolation inside the common range" if verdict["method"] == "interpolated"
+           else "power-law fit of each curve; the time ranges do not overlap")
+    text = (f"At equal {basis} time ({verdict['time']:.3g} s; {how}) the lowest {plan.error_label()} is "
+            f"{best}'s, {ranked[0][1]:.3g}" + (f" (then {detail})" if detail else "") + ".")
+    return text + (f"  ({QUICK_CAVEAT}.)" if quick else "")
+
+
 CSV_FIELDS = ("scene", "formulation", "rung", "n", "n_particles", "steps", "t_reached", "wall_seconds",
               "step_seconds", "startup_seconds", "status", "error_name", "error", "figure", "vs_finest", "errors",
               "energy_drift", "momentum_drift")
@@ -497,14 +516,7 @@ def write_markdown(path: Path, plans: list, rungs: list, formulations: list, set
             lines += ["Start-up before each ladder (one step of its largest rung, compiling the engines "
                       "the ladder uses unless an earlier ladder left them): "
                       + ", ".join(f"{f} {t:.2f} s" for f, t in startup.items()) + ".", ""]
-        if verdict["winner"]:
-            detail = ", ".join(f"{k} {v:.3g}" for k, v in sorted(verdict["errors"].items(), key=lambda kv: kv[1]))
-            how = ("log-log interpolation inside the common range" if verdict["method"] == "interpolated"
-                   else "power-law fit of each curve; the time ranges do not overlap")
-            lines.append(f"Lowest error at equal {basis} time ({verdict['time']:.3g} s, {how}): "
-                         f"**{verdict['winner']}** ({detail}).")
-        else:
-            lines.append("No formulation has two rungs with an error: no equal-time comparison.")
+        lines.append(verdict_sentence(verdict, plan, basis, settings["quick"], bold=True))
         finest = {}
         for f in formulations if plan.error is not None else ():  # vs-finest errors are 0 there
             done = [r for r in mine if r.formulation == f and rung_error(r) is not None]
@@ -640,7 +652,7 @@ def run_report(args) -> dict:
     for plan in plans:
         write_plot(out / f"{plan.scene}.png", plan, [r for r in rungs if r.plan is plan], formulations, args.time)
     verdicts = write_markdown(out / "report.md", plans, rungs, formulations, settings)
-    return {"rungs": rungs, "verdicts": verdicts, "out": out}
+    return {"rungs": rungs, "verdicts": verdicts, "out": out, "plans": plans}
 
 
 def main(argv=None) -> int:
@@ -653,8 +665,9 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if not args.quiet:
+        plans = {plan.scene: plan for plan in result["plans"]}
         for scene, verdict in result["verdicts"].items():
-            print(f"{scene}: lowest error at equal run time: {verdict['winner'] or '-'}")
+            print(f"{scene}: {verdict_sentence(verdict, plans[scene], args.time, args.quick)}")
         print(f"wrote {result['out'] / 'report.md'}, report.csv and the plots")
     return 0
 

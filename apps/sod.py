@@ -83,10 +83,10 @@ SCENE = Scene(
     dim=lambda params: 1,
     defaults={
         "run.n": 400, "run.t_end": 0.2, "run.output_dt": 0.2,
-        "sod.gamma": Param(1.4, 'adiabatic index gamma, > 1'), "sod.rho_left": Param(1.0, 'density of the left state, x in [0, 1)'), "sod.p_left": Param(1.0, 'pressure of the left state'), "sod.v_left": Param(0.0, 'velocity of the left state'),
-        "sod.rho_right": Param(0.125, 'density of the right state, x in [1, 2)'), "sod.p_right": Param(0.1, 'pressure of the right state'), "sod.v_right": Param(0.0, 'velocity of the right state'),
+        "sod.gamma": Param(1.4, 'adiabatic index gamma, > 1', above=1.0), "sod.rho_left": Param(1.0, 'density of the left state, x in [0, 1)', above=0.0), "sod.p_left": Param(1.0, 'pressure of the left state', above=0.0), "sod.v_left": Param(0.0, 'velocity of the left state', any_sign=True),
+        "sod.rho_right": Param(0.125, 'density of the right state, x in [1, 2)', above=0.0), "sod.p_right": Param(0.1, 'pressure of the right state', above=0.0), "sod.v_right": Param(0.0, 'velocity of the right state', any_sign=True),
     },
-    build=build, evaluate=evaluate, validate=validate, finish=finish, gamma_key="sod.gamma",
+    build=build, evaluate=evaluate, validate=validate, finish=finish, gamma_key="sod.gamma", outputs=("profile.png",),
 )
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ velocity ``square.vx``, ``square.vy`` when set): the square should stay square. 
 rounds it off and opens a gap around it (the surface tension of the pressure blip).
 
 Errors at the end (t = 2 by default), from tisph.ics.square.square_error:
-``rho_l1`` = mean_i |rho_i - rho_exact(x_i)| (rho of eq. 1, or eq. 17 for the energy form) and
+``rho_l1`` = mean_i |rho_i - rho_exact(x_i)| (the formulation's rho: eq. 1 for standard SPH, sum_j m_j W(r_ij, H_i) for energy, eq. 17 for energy-seed) and
 ``v_rms`` = sqrt(mean_i |v_i - v0|^2) / c, c = sqrt(gamma P / 1) the sound speed outside.
 ``run.n`` is the number of particles per unit length outside the square (a multiple of 4).
 Writes DIR/square.png: the final particles coloured by where they started.
@@ -105,10 +105,10 @@ SCENE = Scene(
     dim=lambda params: 2,
     defaults={
         "run.n": 64, "run.t_end": 2.0, "run.output_dt": 0.5, "sph.balsara": True,
-        "square.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1'), "square.density_ratio": Param(4.0, 'density of the square over the surrounding gas'), "square.pressure": Param(2.5, 'the uniform pressure'),
-        "square.vx": Param(0.0, 'x velocity of the whole box (a moving square tests Galilean invariance)'), "square.vy": Param(0.0, 'y velocity of the whole box'),
+        "square.gamma": Param(5.0 / 3.0, 'adiabatic index gamma, > 1', above=1.0), "square.density_ratio": Param(4.0, 'density of the square over the surrounding gas', above=0.0), "square.pressure": Param(2.5, 'the uniform pressure', above=0.0),
+        "square.vx": Param(0.0, 'x velocity of the whole box (a moving square tests Galilean invariance)', any_sign=True), "square.vy": Param(0.0, 'y velocity of the whole box', any_sign=True),
     },
-    build=build, evaluate=evaluate, validate=validate, finish=finish, gamma_key="square.gamma",
+    build=build, evaluate=evaluate, validate=validate, finish=finish, gamma_key="square.gamma", outputs=("square.png",),
 )
 
 if __name__ == "__main__":

@@ -157,12 +157,49 @@ def test_dry_run_sizes_the_run_and_writes_nothing(scene_name, n, tmp_path, capsy
     assert main(scene, ["--n", str(n), "--dry-run", "--out", str(out)]) == 0
     assert not out.exists()
     line = capsys.readouterr().out.strip().splitlines()[-1]
-    match = re.search(r"about ([\d,]+) particles, (.+) of memory, about ([\d,]+) steps and .* \(rough\); nothing written", line)
+    match = re.search(r"about ([\d,]+) particles, (.+) of memory, about ([\d,]+) steps; expected wall time about "
+                      r".+ \(about .+ on a first run, while the kernels compile\); nothing written", line)
     assert match, line
     params = scene.parameters()
     params.set("run.n", n)
     actual = scene.build(params).n
     assert abs(int(match.group(1).replace(",", "")) / actual - 1) < 0.05  # lattices: n^d to a few rows
+
+
+@pytest.mark.parametrize("scene_name", SCENES)
+def test_each_scene_estimate_is_the_cost_its_benchmark_measured(scene_name):
+    """apps/costs.json (benchmarks/bench_costs.py) holds every scene's default runs; at the scene's
+    defaults the estimate gives back their particle counts and wall times, and it scales the
+    steps with n."""
+    import importlib
+
+    from tisph.apps import _size
+    from tisph.formulations import COMPARE
+
+    scene = importlib.import_module(f"tisph.apps.{scene_name}").SCENE
+    params = scene.parameters()
+    warm = cold = 0.0
+    for formulation in COMPARE:
+        cost = _size.cost_entry(scene_name, formulation)["cost"]
+        size = _size.estimate(scene, params, [formulation])
+        assert size.steps == cost["steps"] and size.numerics_as_measured
+        assert size.particles == cost["particles"]
+        assert size.seconds == pytest.approx(cost["wall_seconds_warm"], rel=0.02)
+        # a cold run measured faster than the warm one (noise) counts as no compilation cost
+        cold_wall = max(cost["wall_seconds_cold"], cost["wall_seconds_warm"])
+        assert size.seconds + size.compile_seconds == pytest.approx(cold_wall, rel=0.02)
+        warm += cost["wall_seconds_warm"]
+        cold += cold_wall
+    both = _size.estimate(scene, params, list(COMPARE))
+    assert both.seconds == pytest.approx(warm, rel=0.02)
+    assert both.seconds + both.compile_seconds == pytest.approx(cold, rel=0.02)
+    finer = scene.parameters()
+    finer.set("run.n", 2 * params["run.n"])
+    energy = _size.cost_entry(scene_name, "energy")["cost"]
+    assert _size.estimate(scene, finer, ["energy"]).steps == pytest.approx(2 * energy["steps"], abs=1)
+    other = scene.parameters()
+    other.set("sph.eta", params["sph.eta"] * 1.1)
+    assert not _size.estimate(scene, other, ["energy"]).numerics_as_measured
 
 
 def test_a_run_too_large_for_the_memory_is_refused_before_it_generates_anything(tmp_path, capsys, monkeypatch):
@@ -286,6 +323,37 @@ def test_declared_ranges_are_enforced_and_shown_in_the_help(setting, message, tm
     key = setting.split("=")[0]
     bound = message.split(" must be ")[1].split(",")[0]
     assert bound in sod.SCENE.parameters().describe(key).rsplit("[", 1)[1]
+
+
+@pytest.mark.parametrize("scene_name, setting, message", [
+    # common keys whose default a scene overrides keep their declared range
+    ("kh", "run.output_dt=0", "run.output_dt must be > 0, got 0.0"),
+    ("kh", "run.output_dt=-0.1", "run.output_dt must be > 0, got -0.1"),
+    ("kh", "run.fps=0", "run.fps must be > 0, got 0"),
+    ("kh", "sph.eta=0", "sph.eta must be > 0, got 0.0"),
+    ("sod", "run.max_projected_steps=-1", "run.max_projected_steps must be >= 1, got -1"),
+    ("sod", "run.progress_seconds=-1", "run.progress_seconds must be >= 0, got -1.0"),
+    ("sod", "sph.h_tol=inf", "sph.h_tol must be a finite number, got inf"),
+    ("sod", "sph.acc_cfl=inf", "sph.acc_cfl must be a finite number, got inf"),
+    ("sod", "sod.v_left=-inf", "sod.v_left must be a finite number, got -inf"),
+    ("blob", "blob.output_dt_tau=0", "blob.output_dt_tau must be > 0, got 0.0"),
+])
+def test_every_scene_keeps_the_declared_ranges_of_what_it_overrides(scene_name, setting, message, tmp_path, capsys):
+    import importlib
+
+    scene = importlib.import_module(f"tisph.apps.{scene_name}")
+    code, _, stderr = run_main(scene, ["--set", setting, "--out", str(tmp_path / "never")], capsys)
+    assert code == EXIT_BAD_INPUT and stderr.strip() == f"error: {message}"
+    assert not (tmp_path / "never").exists()
+
+
+@pytest.mark.parametrize("scene_name", SCENES)
+def test_every_numeric_parameter_declares_its_range(scene_name):
+    import importlib
+
+    params = importlib.import_module(f"tisph.apps.{scene_name}").SCENE.parameters()
+    missing = [key for key, declared in params._declared.items() if declared.numeric and not declared.has_range]
+    assert missing == []
 
 
 def test_help_version_and_errors_print_nothing_but_their_own_text(tmp_path):

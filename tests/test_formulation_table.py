@@ -90,3 +90,21 @@ def test_resume_keeps_finished_runs(quick_table):
 def test_a_variant_with_a_text_value_passes_it_unquoted():
     assert variants.cli_args("energy+linear") == ["--formulation", "energy", "--set", "sph.gradient=linear",
                                                   "--set", "sph.reconstruct=none"]
+
+
+def test_each_progress_line_names_the_run_its_status_and_the_time_left(tmp_path, capsys):
+    progress = table.RunProgress(4, tmp_path, quiet=False)
+    ok = tmp_path / "runs" / "energy" / "KH_sharp_M1.5"
+    ok.mkdir(parents=True)
+    (ok / "summary.json").write_text(json.dumps({"status": "ok"}))
+    failed = tmp_path / "runs" / "standard" / "contact_1-10_t=1"
+    failed.mkdir(parents=True)
+    (failed / "log.txt").write_text("error: --n 0: must be positive\n")
+    progress.finished(ok, 12.0)
+    progress.finished(failed, 3.0)
+    first, second = capsys.readouterr().out.splitlines()
+    assert first.startswith("[1/4] energy KH sharp M1.5: 12 s, ok   (elapsed ")
+    assert second.startswith("[2/4] standard contact 1-10 t=1: 3 s, failed: --n 0   (elapsed ")
+    elapsed = float(second.split("elapsed ")[1].split(" s")[0])
+    left = float(second.split("about ")[1].split(" s left")[0])
+    assert left == pytest.approx(elapsed, abs=1.0)  # two of four done: as long again

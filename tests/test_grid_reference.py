@@ -107,6 +107,13 @@ def test_kh_run_records_field_figures_against_a_reference(tmp_path, capsys):
         assert f"{form}.field_l1_t0.01" not in errors  # not a field time of the reference
         m = summary["amplitude"][form][-1]
         assert errors[f"{form}.grid_rel_error_M_t0.02"] == pytest.approx(abs(m / 0.02 - 1.0), rel=1e-9)
+        # the density PDF beside the grid's: fractions that sum to 1, their L1 distance the error
+        pdfs = summary["density_pdf"]["at"]["0"]
+        assert sum(pdfs[form]) == pytest.approx(1.0, abs=1e-12) and sum(pdfs["grid"]) == pytest.approx(1.0, abs=1e-12)
+        assert errors[f"{form}.pdf_l1_t0"] == pytest.approx(np.abs(np.subtract(pdfs[form], pdfs["grid"])).sum(), rel=1e-12)
+        assert 0.0 < errors[f"{form}.pdf_l1_t0"] < 2.0
+    edges = summary["density_pdf"]["edges"]
+    assert len(edges) == 25 and edges[0] == pytest.approx(0.75) and edges[-1] == pytest.approx(2.25)
 
 
 def test_a_reference_for_another_set_up_is_refused(tmp_path, capsys):

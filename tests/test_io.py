@@ -10,6 +10,8 @@ import h5py
 import numpy as np
 import pytest
 
+from tisph.atomic import WriteError
+
 from tisph import io
 from tisph.atomic import atomic_write_json, atomic_write_text
 from tisph.state import ParticleState
@@ -331,7 +333,7 @@ def test_failed_write_leaves_no_file(tmp_path, monkeypatch):
         return real(group, name, *args, **kwargs)
 
     monkeypatch.setattr(io, "_write_dataset", fail_on_pressures)
-    with pytest.raises(RuntimeError, match="^disk full$"):
+    with pytest.raises(WriteError, match=r"^cannot write .*snapshot_0000\.hdf5: disk full$"):
         write(tmp_path, 2)
     assert os.listdir(tmp_path) == []
 
@@ -340,7 +342,7 @@ def test_failed_write_keeps_the_previous_file(tmp_path, monkeypatch):
     path, _, _ = write(tmp_path, 2)
     before = path.read_bytes()
     monkeypatch.setattr(io, "_write_header", lambda *a: (_ for _ in ()).throw(OSError("no space")))
-    with pytest.raises(OSError, match="^no space$"):
+    with pytest.raises(WriteError, match=r"^cannot write .*: no space$"):
         write(tmp_path, 2)
     assert os.listdir(tmp_path) == [path.name] and path.read_bytes() == before
 

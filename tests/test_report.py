@@ -34,6 +34,18 @@ def test_without_overlap_the_power_law_fits_are_compared_at_the_mean_time():
     assert report.equal_time_winner({"a": [(1.0, 0.1)]})["winner"] is None
 
 
+def test_the_verdict_names_every_error_lowest_first_and_marks_a_quick_ladder():
+    plan = next(p for p in report.PLANS if p.scene == "contact")
+    verdict = {"time": 1.84, "errors": {"standard": 0.538, "energy": 0.267, "energy-seed": 0.115},
+               "winner": "energy-seed", "method": "interpolated"}
+    text = report.verdict_sentence(verdict, plan, "step", quick=False)
+    assert text == ("At equal step time (1.84 s; log-log interpolation inside the common range) the lowest "
+                    "max_dP is energy-seed's, 0.115 (then energy 0.267, standard 0.538).")
+    assert report.verdict_sentence(verdict, plan, "step", quick=True).endswith(f"({report.QUICK_CAVEAT}.)")
+    empty = {"time": None, "errors": {}, "winner": None, "method": None}
+    assert report.verdict_sentence(empty, plan, "step", quick=True).startswith("No formulation has two rungs")
+
+
 def test_quick_report_has_a_row_per_scene_formulation_and_rung_and_its_time_grows_with_n(tmp_path, capsys):
     scenes = [p.scene for p in report.available_plans()]
     formulations = ["standard", "energy"]
@@ -72,7 +84,7 @@ def test_quick_report_has_a_row_per_scene_formulation_and_rung_and_its_time_grow
     sections = {part.split("\n", 1)[0]: part for part in text.split("\n## ")[1:]}
     assert sorted(sections) == sorted(scenes)
     for scene in ("sod", "contact", "square"):  # kh and blob have no error figure at the quick t_end
-        assert "Lowest error at equal step time" in sections[scene]
+        assert "At equal step time (" in sections[scene] and report.QUICK_CAVEAT in sections[scene]
     for scene in scenes:
         assert "Start-up before each ladder" in sections[scene]
     for scene in ("sod", "square"):

@@ -77,7 +77,10 @@ def test_run_snapshot_round_trips_every_field(run2d):
             assert group in f, group
     assert snap.scheme == {"scheme": "energy", "kernel": "wendland_c2", "gamma": 5.0 / 3.0, "eta": 1.2,
                            "neighbours": math.pi * 2.4**2, "dim": 2, "cfl": 0.3,
-                           "description": EnergySPH.description}
+                           "description": EnergySPH.description,
+                           "viscosity": {"alpha": 1.0, "alpha_min": 1.0, "beta": 3.0, "decay": 0.0,
+                                         "balsara": True, "switch": False},
+                           "conductivity": {"alpha_u": 0.0, "signal": "pressure"}}
 
 
 def cube_state(n: int = 6, seed: int = 5) -> ParticleState:
@@ -107,6 +110,14 @@ def test_swiftsimio_loads_2d_and_3d_run_snapshots(run2d, tmp_path):
         assert np.array_equal(data.gas.pressures.value, sim.store.arrays(("P",))["P"])
         np.testing.assert_allclose(data.gas.smoothing_lengths.value * io.kernel_gamma(kernel, sim.dim), state.h,
                                    rtol=1e-15)
+        meta = data.metadata  # every summary swiftsimio prints reads without KeyError, as tisph's
+        assert meta.code_info.startswith("tisph (") and "Taichi" in meta.compiler_info
+        assert meta.library_info.endswith(f"HDF5 v{h5py.version.hdf5_version}")
+        assert meta.viscosity_info.startswith("Monaghan (1997) signal-velocity viscosity")
+        assert "= 3.0" in meta.viscosity_info.replace("3.00", "3.0")  # beta
+        assert meta.diffusion_info.startswith(r"$\alpha_{D, 0}$ = 0.0")
+        assert meta.code["Units"].decode().startswith("dimensionless code units")
+        assert data.metadata.header["Code"] == b"SWIFT"  # the layout's name, which yt's frontend requires
 
 
 def test_stop_times_are_products_and_resume_mid_interval():

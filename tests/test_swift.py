@@ -80,6 +80,13 @@ def test_the_parameter_file_holds_every_key_swift_needs_with_the_scene_numerics(
     readme = (out / "README.txt").read_text()
     assert "--with-hydro=pressure-energy-monaghan --with-kernel=wendland-C4 --with-hydro-dimension=2" in readme
     assert "swift --hydro --threads=4 kh.yml" in readme
+    # SWIFT hand-vectorises only the cubic spline and Wendland C2: Wendland C4 needs the flag
+    configure = readme.split("./configure ")[1].splitlines()[0].split()
+    assert configure[-1] == "--disable-hand-vec"
+    for option in configure:
+        name, _, value = option.partition("=")
+        allowed = swift.SWIFT_CONFIGURE_OPTIONS[name]
+        assert (value in allowed) if allowed is not None else value == "", option
     # the KH settings SWIFT has no counterpart for: the scene's linearly exact gradients and
     # reconstructed viscosity, one line each
     unmapped = readme.split("could not map:")[1].strip().splitlines()
@@ -90,6 +97,7 @@ def test_options_without_a_swift_counterpart_are_named_in_one_line_each(tmp_path
     out = _export(sod, tmp_path, "--formulation", "standard", "--set", "sph.conductivity=1", "--set", "sod.gamma=1.3")
     readme = (out / "README.txt").read_text()
     assert "--with-hydro=minimal" in readme and "--with-hydro-dimension=1" in readme
+    assert "--disable-hand-vec" not in readme  # the cubic spline is hand-vectorised
     warnings = [r.getMessage() for r in caplog.records if r.name == "tisph.swift"]
     assert any("formulation 'standard'" in w and "'minimal'" in w for w in warnings)
     assert any("sph.conductivity" in w for w in warnings)
@@ -154,8 +162,14 @@ def test_the_render_app_draws_snapshots_in_swift_own_layout(tmp_path):
     with h5py.File(folder / "kh_0000.hdf5", "a") as f:
         del f["PartType0/KernelSupportRadii"], f["TisphRestart"]
         del f["HydroScheme"].attrs["tisph scheme (JSON)"]
+    shutil.copy(folder / "kh_0000.hdf5", folder / "kh_0001.hdf5")  # a second file at the same time
+    with h5py.File(folder / "kh_0000.hdf5", "a") as f:
+        f["Code"].attrs["Code"] = np.bytes_(b"SWIFT")
+        f["HydroScheme"].attrs["Scheme"] = np.bytes_(b"Pressure-Energy SPH (Hopkins 2013)")
     assert render.main([str(folder), "--resolution", "32", "--quiet", "--out", str(tmp_path / "frames")]) == 0
-    assert len(list((tmp_path / "frames").rglob("frame_*.png"))) == 1
+    assert len(list((tmp_path / "frames").rglob("frame_*.png"))) == 1  # each time drawn once
+    assert render.panel_label(io.load(folder / "kh_0000.hdf5")) == "SWIFT: Pressure-Energy SPH (Hopkins 2013)"
+    assert render.panel_label(io.load(folder / "kh_0001.hdf5")).startswith("tisph: ")
 
 
 def test_the_python_api_exports_what_the_command_line_does(tmp_path):
@@ -171,3 +185,18 @@ def test_the_python_api_exports_what_the_command_line_does(tmp_path):
     with h5py.File(written.ics, "r") as a, h5py.File(cli / "kh_ics.hdf5", "r") as b:
         for name in ("Coordinates", "Velocities", "Masses", "InternalEnergy", "SmoothingLength", "ParticleIDs"):
             np.testing.assert_array_equal(a["PartType0"][name][...], b["PartType0"][name][...])
+
+
+def test_the_analysis_reports_the_drift_from_the_first_file_to_the_last_and_no_steps(tmp_path):
+    run_dir = tmp_path / "run"
+    argv = ["--n", "60", "--t-end", "0.05", "--snapshot-dt", "0.025", "--no-frames", "--quiet"]
+    assert _cli.main(sod.SCENE, argv + ["--out", str(run_dir)]) == 0
+    files = tmp_path / "files"
+    shutil.copytree(run_dir / "snapshots", files)
+    assert _cli.main(sod.SCENE, ["--n", "60", "--analyse", str(files), "--quiet", "--out", str(tmp_path / "an")]) == 0
+    own = json.loads((run_dir / "summary.json").read_text())
+    analysed = json.loads((tmp_path / "an" / "summary.json").read_text())
+    assert own["conservation"]["energy"] > 0.0
+    assert analysed["conservation"]["energy"] == pytest.approx(own["conservation"]["energy"], rel=1e-9)
+    run = analysed["runs"]["swift"]
+    assert analysed["steps"] is None and run["step_seconds"] is None and run["seconds"] is None

@@ -12,6 +12,7 @@ import json
 import logging
 import math
 import os
+import re
 import secrets
 from pathlib import Path
 from typing import Any, Iterator, Union
@@ -21,6 +22,25 @@ import numpy as np
 logger = logging.getLogger(__name__)
 
 PathLike = Union[str, os.PathLike]
+
+
+class WriteError(RuntimeError):
+    """An output that could not be written (a full disk, a path that is a directory or not
+    writable, ...), with the one-line reason and the path it was for."""
+
+    def __init__(self, path: PathLike, reason: str):
+        super().__init__(f"cannot write {path}: {reason}")
+        self.path = Path(path)
+        self.reason = reason
+
+
+def write_failure_reason(exc: BaseException) -> str:
+    """One line saying why a write failed: the OS's message, or the one h5py wraps in its text."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    text = str(exc)
+    found = re.search(r"error message = '([^']+)'", text)  # h5py: "... errno = 28, error message = '...'"
+    return found.group(1) if found else (text.splitlines()[0] if text else type(exc).__name__)
 
 
 def temporary_sibling(path: PathLike) -> Path:
@@ -57,19 +77,23 @@ def atomic_path(path: PathLike, *, fsync: bool = True) -> Iterator[Path]:
     """Yield a temporary path to write; on success it replaces ``path``, on any error it is removed.
 
     The parent directory is created if missing.  Whatever the body raises is re-raised after the
-    temporary file is deleted, so a failed write leaves neither a partial target nor a stray file.
+    temporary file is deleted, so a failed write leaves neither a partial target nor a stray file;
+    what the file system or a writing library raises (OSError, and the RuntimeError with which
+    h5py, Pillow's and ffmpeg's wrappers report a full disk) comes as :class:`WriteError`.
     """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
     tmp = temporary_sibling(target)
     try:
+        target.parent.mkdir(parents=True, exist_ok=True)
         yield tmp
         if fsync:
             _fsync_file(tmp)
         os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
             tmp.unlink()
+        if isinstance(exc, (OSError, RuntimeError)) and not isinstance(exc, WriteError):
+            raise WriteError(target, write_failure_reason(exc)) from exc
         raise
     if fsync:
         _fsync_directory(target.parent)

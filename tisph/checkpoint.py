@@ -35,9 +35,24 @@ def restart_datasets(formulation: str) -> Dict[str, str]:
 @functools.lru_cache(maxsize=1)
 def git_revision() -> Optional[str]:
     """``git describe --always --dirty`` of the tree tisph is imported from; None when unknown."""
+    return _git("describe", "--always", "--dirty", "--abbrev=12")
+
+
+@functools.lru_cache(maxsize=1)
+def git_provenance() -> Dict[str, str]:
+    """The /Code entries SWIFT writes about its source ("Git Revision", "Git Branch", "Git Date")
+    for the tree tisph is imported from; empty outside a git checkout (an installed package)."""
+    revision = git_revision()
+    if not revision:
+        return {}
+    return {"Git Revision": revision, "Git Branch": _git("rev-parse", "--abbrev-ref", "HEAD") or "unknown",
+            "Git Date": _git("log", "-1", "--format=%cI") or "unknown"}
+
+
+def _git(*args: str) -> Optional[str]:
     try:
-        out = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "describe", "--always",
-                              "--dirty", "--abbrev=12"], capture_output=True, text=True, timeout=10)
+        out = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), *args],
+                             capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return None
     text = out.stdout.strip()
@@ -54,7 +69,11 @@ def simulation_scheme(sim) -> Dict[str, Any]:
     cfg = sim.config
     return {"scheme": cfg.formulation, "description": formulation_class(cfg.formulation).description,
             "kernel": cfg.kernel, "gamma": cfg.gamma, "eta": cfg.eta,
-            "neighbours": neighbour_number(cfg.eta, sim.dim), "dim": sim.dim, "cfl": cfg.cfl}
+            "neighbours": neighbour_number(cfg.eta, sim.dim), "dim": sim.dim, "cfl": cfg.cfl,
+            "viscosity": {"alpha": cfg.alpha, "alpha_min": cfg.alpha_min if cfg.alpha_switch else cfg.alpha,
+                          "beta": cfg.beta, "decay": cfg.alpha_decay if cfg.alpha_switch else 0.0,
+                          "balsara": bool(cfg.balsara), "switch": bool(cfg.alpha_switch)},
+            "conductivity": {"alpha_u": cfg.conductivity, "signal": cfg.conductivity_signal}}
 
 
 def write_simulation_snapshot(path: PathLike, sim, *, parameters: Dict[str, Any],
@@ -77,10 +96,7 @@ def write_simulation_snapshot(path: PathLike, sim, *, parameters: Dict[str, Any]
     config = dataclasses.asdict(sim.config)
     config["u_floor"] = scalars["u_floor"]
     restart = {"format": RESTART_FORMAT, "config": config, "engine": scalars, "runner": dict(runner or {})}
-    code = dict(code or {})
-    revision = git_revision()
-    if revision and "Git Revision" not in code:
-        code["Git Revision"] = revision
+    code = dict(git_provenance(), **(code or {}))
     return write_snapshot(path, state, derived=derived, scheme=simulation_scheme(sim), parameters=parameters,
                           code=code, restart=restart)
 
@@ -103,6 +119,7 @@ def simulation_from_snapshot(snapshot: Snapshot, config=None):
         raise SnapshotError(f"snapshot {snapshot.path}: restart data format {restart.get('format')!r} "
                             f"is not {RESTART_FORMAT}")
     engine = restart["engine"]
+    check_restart_state(snapshot)
     if config is None:
         known = {f.name for f in dataclasses.fields(SimConfig)}
         config = SimConfig(**{k: v for k, v in restart["config"].items() if k in known})
@@ -123,11 +140,42 @@ def load_into_simulation(sim, snapshot: Snapshot) -> None:
     if (snapshot.state.n, snapshot.dim) != (sim.n, sim.dim):
         raise SnapshotError(f"snapshot {snapshot.path}: {snapshot.state.n} particles in {snapshot.dim}D, "
                             f"the simulation has {sim.n} in {sim.dim}D")
+    check_restart_state(snapshot)
     state = snapshot.state.copy()
     state.extra = {}
     sim.store.load(state)
     sim.time = float(state.time)
     _restore(sim, snapshot, restart["engine"])
+
+
+def check_restart_state(snapshot: Snapshot) -> None:
+    """SnapshotError unless ``snapshot`` holds a state a run can continue from: a finite time that
+    the restart data agree with, finite restart fields, unique particle ids, every position inside
+    the periodic box, and (where the run recorded them) the particle count and total mass of the
+    run, so that a file with particles removed or added is refused rather than run."""
+    import math
+
+    import numpy as np
+
+    where = f"snapshot {snapshot.path}"
+    engine = snapshot.restart["engine"]
+    state = snapshot.state
+    if not math.isfinite(snapshot.time) or snapshot.time != float(engine.get("time", snapshot.time)):
+        raise SnapshotError(f"{where}: header time {snapshot.time!r} is not the restart data's "
+                            f"{engine.get('time')!r}")
+    for name, data in snapshot.derived.items():
+        if np.issubdtype(np.asarray(data).dtype, np.floating) and not np.all(np.isfinite(data)):
+            raise SnapshotError(f"{where}: {name} holds non-finite values")
+    if len(np.unique(state.ids)) != state.n:
+        raise SnapshotError(f"{where}: particle ids are not unique")
+    if not np.all(np.isfinite(state.x)) or np.any(state.x < 0) or np.any(state.x >= state.box):
+        raise SnapshotError(f"{where}: positions lie outside the periodic box [0, {state.box.tolist()})")
+    if "n" in engine and int(engine["n"]) != state.n:
+        raise SnapshotError(f"{where}: {state.n} particles, but the run had {engine['n']}")
+    totals = engine.get("initial_totals")
+    if totals and not math.isclose(float(np.sum(state.m)), totals["mass"], rel_tol=1e-9):
+        raise SnapshotError(f"{where}: total mass {float(np.sum(state.m)):.12g} is not the run's "
+                            f"{totals['mass']:.12g} (particles removed or added)")
 
 
 def _restore(sim, snapshot: Snapshot, engine: Dict[str, Any]) -> None:

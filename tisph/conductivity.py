@@ -5,7 +5,8 @@ A diffusion term in the energy equation that smooths the jump in u at a contact:
     du_i/dt += sum_j (m_j / rho_ij) alpha_u vsig^u_ij (u_i - u_j) x^_ij . grad_i Wbar_ij
     rho_ij   = (rho_i + rho_j) / 2
 
-with x^_ij = x_ij / |x_ij|.  Since x^_ij . grad_i Wbar_ij = dWbar/dr <= 0, heat flows from the
+with x^_ij = x_ij / |x_ij|.  Since x^_ij . grad_i Wbar_ij <= 0 (dWbar/dr with kernel gradients,
+-x_ij^T (C_i W_i + C_j W_j) x_ij / (2 r) with sph.gradient = linear), heat flows from the
 hotter particle to the colder one; the term is antisymmetric in i, j after multiplication by
 m_i, so total energy is conserved exactly.  Two signal speeds (``sph.conductivity_signal``):
 

@@ -387,8 +387,9 @@ class Engine:
 
             s_i = max(0, -div v_i) H_i / c_i * B_i,   B_i = |div v_i|_- / (|div v_i|_- + |curl v_i|)
 
-        the compression rate per sound crossing of the support (Cullen & Dehnen 2010, MNRAS 408,
-        669) weighted by Balsara's (1995, J. Comput. Phys. 121, 357) share of compression in the
+        a compression indicator, the compression rate per sound crossing of the support (Cullen &
+        Dehnen 2010, MNRAS 408, 669, instead use the time derivative of div v), weighted by
+        Balsara's (1995, J. Comput. Phys. 121, 357) share of compression in the
         velocity gradient, so that compression noise inside a shear layer does not count as a
         shock (B = 1 in 1D)."""
         st = self.store

@@ -77,8 +77,11 @@ class Leapfrog:
         return u_new
 
     @ti.kernel
-    def kick_drift(self, dt: ti.f64, predict_h: ti.i32, dt_ratio: ti.f64):
-        """Opening half kick, drift (with periodic wrap) and the prediction to the new time.
+    def kick_drift(self, dt: ti.f64, predict_h: ti.i32, dt_ratio: ti.f64) -> ti.i64:
+        """Opening half kick, drift (with periodic wrap) and the prediction to the new time;
+        returns the lowest id of a particle whose state the neighbour grid cannot take (a
+        non-finite position, velocity or u, or a support radius not finite, not positive or
+        reaching half the box), or -1: the step stops there, before the grid is built.
 
         With ``predict_h`` the first guess of each support radius for the new step is
         extrapolated from the last two steps' Newton proposals (log-linear, ``dt_ratio`` = this
@@ -89,14 +92,23 @@ class Leapfrog:
         The history h_prev is carried with the particles and saved in snapshots.
         """
         st = self.store
+        bad = ti.i64(_NOT_FOUND)
+        half_box = st.box_length[None][0]
+        for k in ti.static(range(1, self.dim)):
+            half_box = ti.min(half_box, st.box_length[None][k])
+        half_box *= 0.5
         ti.loop_config(serialize=self.serial)
         for i in range(st.size()):
             v = st.v[i] + st.acc[i] * (0.5 * dt)
             u = self._guarded(st.u[i], st.udot[i] * (0.5 * dt))
             x = st.x[i] + v * dt
+            ok = u > 0.0 and u < self._big
             for k in ti.static(range(self.dim)):
                 L = st.box_length[None][k]
                 x[k] -= L * ti.floor(x[k] / L)
+                if x[k] >= L:  # x a hair below 0 rounds to L
+                    x[k] -= L
+                ok = ok and x[k] >= 0.0 and x[k] < L and ti.abs(v[k]) < self._big  # False for NaN
             st.x[i] = x
             st.v[i] = v
             st.u[i] = u
@@ -113,6 +125,12 @@ class Leapfrog:
                     st.h[i] = h_new * ti.exp(growth)
                 else:
                     st.h[i] = h_new * ti.exp(-st.divv[i] * dt / ti.static(self.dim))
+            if not (ok and st.h[i] > 0.0 and st.h[i] < half_box):
+                ti.atomic_min(bad, st.ids[i])
+        bad_out = ti.i64(-1)
+        if bad != ti.i64(_NOT_FOUND):
+            bad_out = bad
+        return bad_out
 
     @ti.kernel
     def _close(self, half_dt: ti.f64) -> (ti.f64, ti.i64, ti.i64):
@@ -170,15 +188,21 @@ class Leapfrog:
 
     def report_bad(self, bad_id: int, step: int, time: float) -> None:
         """Raise InstabilityError naming step, time and the particle ``bad_id`` and what is wrong."""
-        a = self.store.arrays(("ids", "u", "x", "v"))
+        a = self.store.arrays(("ids", "u", "x", "v", "h"))
         k = int(np.flatnonzero(a["ids"] == bad_id)[0])
         u = float(a["u"][k])
-        x = a["x"][k]
-        v = a["v"][k]
+        x = a["x"].reshape(len(a["ids"]), -1)[k]
+        v = a["v"].reshape(len(a["ids"]), -1)[k]
+        h = float(a["h"][k])
+        half_box = 0.5 * float(np.min(self.store.box_length.to_numpy()[:self.dim]))
         if not math.isfinite(u):
             what = f"u = {u!r}"
         elif u <= 0.0:
             what = f"u = {u:.6g} is not positive"
-        else:
+        elif not (np.all(np.isfinite(x)) and np.all(np.isfinite(v)) and np.all(np.abs(v) < self._big)):
             what = f"non-finite position {x.tolist()} or velocity {v.tolist()}"
+        elif not (0.0 < h < half_box):
+            what = f"support radius H = {h!r} outside (0, {half_box:g}), half the box"
+        else:
+            what = f"position {x.tolist()} outside the box"
         raise InstabilityError(f"unstable at step {step}, t = {time:.6g}: particle {bad_id}: {what}")

@@ -9,8 +9,12 @@ Layout (after SWIFT's ``single_io.c`` / ``common_io.c`` and its snapshot documen
   ``NumPart_Total_HighWord`` (uint32 low and high words), ``MassTable`` (zeros: masses are
   per particle), ``Flag_Entropy_ICs``, ``NumFilesPerSnapshot`` = 1, ``CanHaveTypes``,
   ``OutputType`` = "FullVolume", ``SnapshotDate``, ... ``Code`` is "SWIFT": it names the *layout*
-  (yt and swiftsimio recognise SWIFT files by it); the writing code is ``/Code/Code`` = "tisph".
-* ``/Units`` and ``/InternalCodeUnits``: base units in CGS, all 1.0 (tisph is dimensionless).
+  (yt's SWIFT frontend accepts a file only with it); the writing code is ``/Code/Code`` =
+  "tisph", with the entries swiftsimio's ``code_info``, ``compiler_info`` and
+  ``library_info`` read (:func:`_code_entries`).
+* ``/Units`` and ``/InternalCodeUnits``: base units in CGS, all 1.0.  tisph is dimensionless;
+  SWIFT's format has no way to say so (swiftsimio attaches cm, g and s to the factors 1.0), so
+  ``/Code`` carries a "Units" entry that says it.
 * ``/Policy`` (engine policies, only "hydro" on), ``/Cosmology`` ("Cosmological run" = 0),
   ``/HydroScheme``, ``/Parameters`` ("Section:key" -> value as text), ``/UnusedParameters``,
   ``/Code``, ``/SubgridScheme`` (with an empty ``NamedColumns``).
@@ -551,6 +555,7 @@ def _write_metadata_groups(f: h5py.File, kernel: str, dim: int, scheme: dict, sc
         hydro.attrs["Kernel target N_ngb"] = _f32(float(scheme["neighbours"]))
     if "cfl" in scheme:
         hydro.attrs["CFL parameter"] = _f32(float(scheme["cfl"]))
+    _dissipation_attributes(hydro, scheme)
     hydro.attrs[_SCHEME_JSON_ATTRIBUTE] = _text(scheme_json)
 
     subgrid = f.create_group("SubgridScheme")
@@ -569,7 +574,7 @@ def _write_metadata_groups(f: h5py.File, kernel: str, dim: int, scheme: dict, sc
     code_group.attrs["HDF5 library version"] = _text(h5py.version.hdf5_version)
     code_group.attrs["h5py version"] = _text(h5py.version.version)
     code_group.attrs["numpy version"] = _text(np.__version__)
-    for key, value in code.items():
+    for key, value in dict(_code_entries(), **code).items():
         if not isinstance(key, str) or not key or "/" in key:
             raise ValueError(f"code entry name {key!r} is not a valid attribute name")
         if isinstance(value, (bool, np.bool_)):
@@ -580,6 +585,47 @@ def _write_metadata_groups(f: h5py.File, kernel: str, dim: int, scheme: dict, sc
             code_group.attrs[key] = _f64(value)
         else:
             code_group.attrs[key] = _text(value)
+
+
+def _code_entries() -> Dict[str, str]:
+    """The /Code entries SWIFT writes and swiftsimio's ``code_info``, ``compiler_info`` and
+    ``library_info`` read, filled with what holds for tisph: Taichi compiles the kernels (LLVM on
+    the CPU), no MPI, FFTW or GSL is linked; the git entries say "unknown" unless the caller
+    passes them (:func:`tisph.checkpoint.git_provenance`)."""
+    try:
+        from importlib.metadata import version
+
+        taichi_version = version("taichi")
+    except Exception:  # noqa: BLE001 (any failure of the metadata lookup only loses a label)
+        taichi_version = "unknown"
+    return {"Git Revision": "unknown", "Git Branch": "unknown", "Git Date": "unknown",
+            "Compiler Name": "Taichi", "Compiler Version": taichi_version, "MPI library": "none (not an MPI code)",
+            "FFTW library version": "none", "GSL library version": "none",
+            "Units": "dimensionless code units: the cgs factors 1.0 in /Units are placeholders (docs/swift.md)"}
+
+
+def _dissipation_attributes(hydro, scheme: Dict[str, Any]) -> None:
+    """SWIFT's viscosity and diffusion entries of /HydroScheme (swiftsimio's ``viscosity_info`` and
+    ``diffusion_info``) from ``scheme["viscosity"]`` and ``scheme["conductivity"]``."""
+    visc = scheme.get("viscosity")
+    if visc:
+        model = "Monaghan (1997) signal-velocity viscosity"
+        if visc.get("switch"):
+            model += ", Morris & Monaghan (1997) switch"
+        if visc.get("balsara"):
+            model += ", Balsara (1995) switch"
+        hydro.attrs["Viscosity Model"] = _text(model)
+        hydro.attrs["Alpha viscosity"] = _f32(float(visc["alpha"]))
+        hydro.attrs["Alpha viscosity (min)"] = _f32(float(visc["alpha_min"]))
+        hydro.attrs["Alpha viscosity (max)"] = _f32(float(visc["alpha"]))
+        hydro.attrs["Beta viscosity"] = _f32(float(visc["beta"]))
+        hydro.attrs["Viscosity decay length [internal units]"] = _f32(float(visc["decay"]))
+    cond = scheme.get("conductivity")
+    if cond:
+        hydro.attrs["Diffusion model"] = _text(f"Price (2008) conductivity, {cond['signal']} signal speed")
+        for key in ("Diffusion alpha", "Diffusion alpha (min)", "Diffusion alpha (max)"):
+            hydro.attrs[key] = _f32(float(cond["alpha_u"]))
+        hydro.attrs["Diffusion beta"] = _f32(0.0)
 
 
 def write_snapshot(path: PathLike, state: ParticleState, *, derived: Optional[Dict[str, np.ndarray]] = None,

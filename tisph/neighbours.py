@@ -232,8 +232,10 @@ class NeighbourGrid:
         for k in ti.static(range(self.dim)):
             w = self.width[None][k]
             nc = self.ncell[None][k]
-            lo[k] = ti.cast(ti.floor((x[k] - R) / w), ti.i32)
-            hi = ti.cast(ti.floor((x[k] + R) / w), ti.i32)
+            # clamped before the cast: a support wider than the box (or not finite) must not
+            # overflow the index into a window outside [-n, 2n) (it then spans the whole axis)
+            lo[k] = ti.cast(ti.max(ti.floor((x[k] - R) / w), -nc), ti.i32)
+            hi = ti.cast(ti.min(ti.floor((x[k] + R) / w), 2 * nc), ti.i32)
             cnt[k] = hi - lo[k] + 1
             if cnt[k] >= nc:
                 lo[k] = 0
@@ -374,7 +376,7 @@ class NeighbourGrid:
                 cnt = ti.Vector([0] * self.dim, dt=ti.i32)
                 for k in ti.static(range(self.dim)):
                     nc = self.ncell[None][k]
-                    r = ti.cast(ti.ceil(hm / self.width[None][k]), ti.i32)
+                    r = ti.cast(ti.min(ti.ceil(hm / self.width[None][k]), nc), ti.i32)  # no overflow
                     lo[k] = cc[k] - r
                     cnt[k] = 2 * r + 1
                     if cnt[k] >= nc:

@@ -46,9 +46,23 @@ class Param:
     above: Optional[float] = None
     at_least: Optional[float] = None
     at_most: Optional[float] = None
+    any_sign: bool = False  # a number without bounds on purpose (a velocity, a colour limit); finite still
+    restart_may_change: bool = False  # what a --restart may set anew (when and what the run writes)
+
+    @property
+    def numeric(self) -> bool:
+        return isinstance(self.default, (int, float)) and not isinstance(self.default, bool)
+
+    @property
+    def has_range(self) -> bool:
+        """Whether the declaration says which numbers it takes (every numeric parameter must)."""
+        return self.any_sign or any(b is not None for b in (self.above, self.at_least, self.at_most))
 
     def violation(self, key: str, value: Any) -> str:
-        """The one-line error for a value out of range ("" when it is in range)."""
+        """The one-line error for a value out of range ("" when it is in range); every number
+        must be finite."""
+        if self.numeric and not math.isfinite(value):
+            return f"{key} must be a finite number, got {value}"
         if self.above is not None and not value > self.above:
             return f"{key} must be > {self.above:g}, got {value}"
         if self.at_least is not None and not value >= self.at_least:
@@ -125,6 +139,10 @@ class Parameters(Mapping):
             message = declared.violation(key, self._values[key])
             if message:
                 raise ValueError(message)
+
+    def declaration(self, key: str) -> Optional[Param]:
+        """The :class:`Param` of ``key`` (None for a key declared as a plain value)."""
+        return self._declared.get(key)
 
     def is_default(self, key: str) -> bool:
         """Whether ``key`` holds its default (the scene's, where the scene declares one)."""

@@ -8,9 +8,9 @@ particle's own support radius H_j (a pixel has no smoothing length of its own),
     other fields f: f(x)   = sum_j V_j f_j W(|x - x_j|, H_j) / sum_j V_j W(|x - x_j|, H_j)
                                                           (normalised; ``normalise=False``: numerator only)
 
-with V_j the formulation's volume element: m_j / rho_j for standard SPH and U_j / q_j for the
-energy form, which is again m_j / rho_j with rho_j = m_j q_j / U_j (Makino 2010, eq. 17); the engine keeps
-that rho in ``store.rho`` for both.  The density image is the mass density itself, so a
+with V_j = m_j / rho_j and rho_j the formulation's density in ``store.rho`` (sum_j m_j Wbar_ij for
+standard SPH, sum_j m_j W(r_ij, H_i) for energy and standard-gradh, m_j q_j / U_j, Makino 2010
+eq. 17, for energy-seed, whose V_j is then U_j / q_j).  The density image is the mass density itself, so a
 particle's image integrates to its mass; the normalised fields reproduce a uniform field
 exactly.  A pixel that no particle reaches is NaN for normalised fields.
 

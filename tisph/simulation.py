@@ -356,7 +356,9 @@ class Simulation:
                 f"{dt / self._dt_first:.1e} of the first step")
         t0 = _time.perf_counter()
         ratio = dt / self._dt_prev if self._dt_prev > 0.0 else 0.0
-        self.integrator.kick_drift(dt, 0 if self.config.fixed_h else 1, ratio)
+        bad = self.integrator.kick_drift(dt, 0 if self.config.fixed_h else 1, ratio)
+        if bad >= 0:  # before the neighbour grid, which cannot take it; the step it was taking
+            self.integrator.report_bad(bad, self.stats.steps + 1, self.time)
         self._dt_prev = dt
         self.stats.seconds["integrate"] += _time.perf_counter() - t0
         self._neighbours()
@@ -412,6 +414,7 @@ class Simulation:
         fields["acc"] = fields["acc"].reshape(self.n, self.dim)
         t0 = self.initial_totals
         scalars = {
+            "n": self.n,
             "initialised": self._initialised,
             "time": self.time,
             "dt_next": self._dt_next,

@@ -44,8 +44,22 @@ SCHEMES = {
 }
 #: tisph kernel -> SWIFT's --with-kernel value.
 KERNELS = {"cubic": "cubic-spline", "wendland_c2": "wendland-C2", "wendland_c4": "wendland-C4"}
+#: The kernels SWIFT's hand-written vectorisation covers (kernel_hydro.h); with any other kernel
+#: SWIFT builds only with --disable-hand-vec (its configure.ac option), since hand
+#: vectorisation is on by default.
+HAND_VECTORISED_KERNELS = ("cubic", "wendland_c2")
 #: Adiabatic indices SWIFT can be configured with (--with-adiabatic-index).
 GAMMAS = {"5/3": 5.0 / 3.0, "7/5": 7.0 / 5.0, "4/3": 4.0 / 3.0, "2": 2.0}
+#: The configure options the export uses, as SWIFT's configure.ac declares them (AC_ARG_WITH /
+#: AC_ARG_ENABLE), with the values of each that the export can write (None: a flag).
+SWIFT_CONFIGURE_OPTIONS = {
+    "--with-hydro": ("minimal", "pressure-energy", "pressure-energy-monaghan"),
+    "--with-kernel": tuple(KERNELS.values()),
+    "--with-hydro-dimension": ("1", "2", "3"),
+    "--with-equation-of-state": ("ideal-gas",),
+    "--with-adiabatic-index": tuple(GAMMAS),
+    "--disable-hand-vec": None,
+}
 #: SWIFT's viscosity beta (const_viscosity_beta in its hydro schemes).
 SWIFT_BETA = 3.0
 
@@ -201,6 +215,8 @@ def export(directory, *, name: str, state: ParticleState, config, t_end: float, 
     configure = [f"--with-hydro={scheme}", f"--with-kernel={KERNELS[config.kernel]}",
                  f"--with-hydro-dimension={state.dim}", "--with-equation-of-state=ideal-gas",
                  f"--with-adiabatic-index={gamma}"]
+    if config.kernel not in HAND_VECTORISED_KERNELS:
+        configure.append("--disable-hand-vec")
     parameters = directory / f"{name}.yml"
     atomic_write_text(parameters, f"# SWIFT {SWIFT_VERSION} parameters of the tisph scene {name!r} "
                                   "(written by tisph; docs/swift.md has the mapping)\n"
@@ -238,6 +254,8 @@ def read_state(path, kernel: Optional[str] = None) -> ParticleState:
         if "Header" not in f or "PartType0" not in f:
             raise ValueError(f"{path}: not a SWIFT file (it needs a Header and a PartType0 group)")
         header = dict(f["Header"].attrs)
+        if "BoxSize" not in header:
+            raise ValueError(f"{path}: not a SWIFT file (its Header has no BoxSize)")
         dim = int(np.asarray(header.get("Dimension", 3)).reshape(-1)[0])
         box = np.asarray(header["BoxSize"], dtype=np.float64).reshape(-1)
         box = np.repeat(box, 3) if box.size == 1 else box
@@ -255,6 +273,8 @@ def read_state(path, kernel: Optional[str] = None) -> ParticleState:
         m = read("Masses")
         u = read("InternalEnergies", "InternalEnergy")
         h = read("SmoothingLengths", "SmoothingLength")
+        if "ParticleIDs" not in gas:
+            raise ValueError(f"{path}: PartType0 has no ParticleIDs")
         ids = np.asarray(gas["ParticleIDs"][...], dtype=np.int64)
         hydro = dict(f["HydroScheme"].attrs) if "HydroScheme" in f else {}
     named = _scheme_from_swift_attributes(path, hydro, dim).get("kernel") if hydro else None
@@ -270,19 +290,35 @@ def read_state(path, kernel: Optional[str] = None) -> ParticleState:
 def snapshot_paths(directory) -> list:
     """The SWIFT files of a directory (its .hdf5 files, initial conditions included) in time order;
     of several files at one time (the initial conditions and SWIFT's first snapshot) the one
-    with densities is kept."""
+    with densities is kept.
+
+    Raises ValueError with a one-line message for a directory that holds none, a file that is
+    not readable HDF5 (truncated), one that is not SWIFT's layout, or files of different runs
+    (another dimension, box or particle count than the first)."""
     directory = Path(directory)
     if not directory.is_dir():
         raise ValueError(f"{directory}: not a directory")
     paths = []
+    first = None
     for path in sorted(directory.glob("*.hdf5")):
         try:
             with h5py.File(path, "r") as f:
-                if "Header" in f and "PartType0" in f:
-                    t = float(np.asarray(f["Header"].attrs.get("Time", 0.0)).reshape(-1)[0])
-                    paths.append((t, "Densities" not in f["PartType0"], path))
-        except OSError:
-            continue
+                if "Header" not in f or "PartType0" not in f or "BoxSize" not in f["Header"].attrs:
+                    raise ValueError(f"{path}: not a SWIFT file (it needs a Header with BoxSize and a PartType0 "
+                                     f"group); move it out of {directory}")
+                header = f["Header"].attrs
+                t = float(np.asarray(header.get("Time", 0.0)).reshape(-1)[0])
+                shape = (int(np.asarray(header.get("Dimension", 3)).reshape(-1)[0]),
+                         tuple(np.asarray(header["BoxSize"], dtype=np.float64).reshape(-1).round(12)),
+                         int(f["PartType0"]["ParticleIDs"].shape[0]) if "ParticleIDs" in f["PartType0"] else -1)
+                paths.append((t, "Densities" not in f["PartType0"], path))
+        except OSError as exc:
+            raise ValueError(f"{path}: not a readable HDF5 file (truncated or still being written: {exc})") from None
+        if first is None:
+            first = (path, shape)
+        elif shape != first[1]:
+            raise ValueError(f"{path} is of another run than {first[0].name} (dimension, box, particles "
+                             f"{shape} against {first[1]}): one run's files per directory")
     if not paths:
         raise ValueError(f"{directory}: holds no SWIFT snapshot (*.hdf5 with Header and PartType0)")
     kept = {}

@@ -8,6 +8,7 @@ frames in memory.
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
@@ -19,6 +20,7 @@ import imageio.v2 as imageio_v2
 import imageio.v3 as iio
 import numpy as np
 
+from tisph.atomic import WriteError, atomic_path, temporary_sibling, write_failure_reason
 from tisph.colour import even_size
 
 logger = logging.getLogger(__name__)
@@ -98,13 +100,8 @@ class FrameSequence:
                 f"but the sequence is {self._size[0]}x{self._size[1]}"
             )
         path = self.directory / FRAME_NAME.format(len(self._paths))
-        tmp = path.with_name(f".{path.name}.tmp")
-        try:
+        with atomic_path(path, fsync=False) as tmp:  # frames are many and redrawable: no fsync each
             iio.imwrite(tmp, frame, extension=".png")
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-        _replace_atomically(tmp, path)
         self._paths.append(path)
         return path
 
@@ -148,8 +145,12 @@ def encode_mp4(
         raise ValueError(f"crf must be an integer in 0..51, got {crf!r}")
 
     out = Path(out_path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp.mp4")  # imageio picks its ffmpeg writer by the extension
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise WriteError(out, write_failure_reason(exc)) from exc
+    temporary = temporary_sibling(out)
+    tmp = temporary.with_name(temporary.name + ".mp4")  # imageio picks its ffmpeg writer by the extension
 
     first = _read_frame(paths[0])
     height, width = first.shape[:2]
@@ -171,14 +172,20 @@ def encode_mp4(
                 )
             writer.append_data(frame)
         writer.close()
-    except BaseException:
-        writer.close()
+    except BaseException as exc:
+        with contextlib.suppress(Exception):
+            writer.close()
         tmp.unlink(missing_ok=True)
+        if isinstance(exc, (OSError, RuntimeError)):  # a full disk, a broken ffmpeg pipe
+            raise WriteError(out, write_failure_reason(exc)) from exc
         raise
     if not tmp.is_file() or tmp.stat().st_size == 0:
         tmp.unlink(missing_ok=True)
-        raise RuntimeError(f"ffmpeg wrote no video for {str(out)!r}; see its messages above")
-    _replace_atomically(tmp, out)
+        raise WriteError(out, "ffmpeg wrote no video; see its messages above")
+    try:
+        _replace_atomically(tmp, out)
+    except OSError as exc:
+        raise WriteError(out, write_failure_reason(exc)) from exc
     logger.info(
         "wrote %s: %d frames, %dx%d, %g fps, H.264 yuv420p (crf %d)",
         out, len(paths), width, height, fps_value, int(crf),

@@ -1,9 +1,12 @@
 """Artificial viscosity: Monaghan (1997) signal-velocity form with an optional Balsara (1995) switch
 and an optional Morris & Monaghan (1997) time-dependent viscosity parameter per particle.
 
-The same for every formulation (rho from Makino 2010 eq. 1, or eq. 17 for the seed's energy form):
+The same for every formulation, with its rho_i (store.rho: Makino 2010 eq. 1 for standard SPH,
+eq. 17 for energy-seed, sum_j m_j W(r_ij, H_i) for standard-gradh and energy):
 
-    w_ij    = v_ij . x_ij / |x_ij|,  applied only where w_ij < 0 (approaching)
+    w_ij    = v_ij . x_ij / |x_ij|,  applied where w_ij < 0 (approaching), or with
+              sph.reconstruct = linear where the reconstructed w^R_ij < 0 (tisph.engine; a
+              receding pair can have it), w^R_ij then in place of w_ij
     vsig_ij = c_i + c_j - beta w_ij
     Pi_ij   = - alpha_ij vsig_ij w_ij / (rho_i + rho_j)
     dv_i/dt += - sum_j m_j Pi_ij grad_i Wbar_ij
@@ -11,6 +14,7 @@ The same for every formulation (rho from Makino 2010 eq. 1, or eq. 17 for the se
 
 alpha_ij = A_ij (f_i + f_j) / 2 with the Balsara factor
 f_i = |div v|_i / (|div v|_i + |curl v|_i + 1e-4 c_i / h_i) (h_i = H_i / 2), else alpha_ij = A_ij.
+div v and curl v are the density pass's kernel-gradient sums, whatever sph.gradient is.
 A_ij = alpha (constant) or, with the time-dependent switch, (alpha_i + alpha_j) / 2 where each
 particle's alpha_i follows (Morris & Monaghan 1997, J. Comput. Phys. 136, 41, sec. 3; the
 (alpha_max - alpha_i) factor of the source keeps alpha_i <= alpha_max, Rosswog et al. 2000,
@@ -73,7 +77,9 @@ class MonaghanViscosity:
 
     @ti.func
     def pair(self, i, j, dx, r, grad, c_i, c_j, w):
-        """[acc (d), du/dt] of particle i from j; ``w`` = v_ij . x_ij / r, already known negative."""
+        """[acc (d), du/dt] of particle i from j; ``w`` = v_ij . x_ij / r, or the reconstructed w^R_ij
+        with sph.reconstruct = linear, already known negative; ``grad`` = grad_i Wbar_ij, the mean of
+        the two supports' gradients (the integral approach's with sph.gradient = linear)."""
         st = self.store
         alpha = st.constant("alpha")
         if ti.static(self.switch):

@@ -2,8 +2,9 @@
 
 The seed's volume element V_i = U_i / q_i and pressure P_i = (gamma - 1) q_i (Makino 2010, eqs.
 11, 12, 16), with the equations of motion derived from a Lagrangian in which H_i follows the
-particle number density: pressure-energy SPH, Hopkins 2013 (MNRAS 428, 2840, sec. 2.2.2), as
-SWIFT's PressureEnergy scheme defines it (SWIFT theory notes, "SPH flavours").  Why this and not
+particle number density: pressure-energy SPH, Hopkins 2013 (MNRAS 428, 2840, sec. 2.2.2), the
+equations of SWIFT's PressureEnergy scheme (whose sound speed sqrt(gamma Pbar / rho) and guard on
+the grad-h term differ: docs/physics.md).  Why this and not
 the seed's literal equations (:mod:`.energy_seed`): docs/energy-form.md.
 
 Hopkins' general formalism with x_i = (gamma-1) m_i u_i (volume weight) and x~_i = 1: the
@@ -11,11 +12,13 @@ smoothing length follows the particle number density, the pressure is smoothed d
 
     n_i   = sum_j x~_j W(r_ij, H_i),       H_i = 2 eta n_i^(-1/d)
     Pbar_i = (gamma-1) q_i,   q_i = sum_j m_j u_j W(r_ij, H_i)
-    rho_i = sum_j m_j W(r_ij, H_i)          (for the viscosity, output and images)
+    rho_i = sum_j m_j W(r_ij, H_i)          (not eq. 17: viscosity, conductivity, gradient volumes,
+                                             output, images)
 
 and, with P-bar written through q,
 
     f_ij    = 1 - a_i x~_j / (m_j u_j),   a_i = (H_i / (d n_i)) (dq_i/dH_i) [1 + (H_i / (d n_i)) dn_i/dH_i]^-1
+              (the bracket floored at OMEGA_MIN = 0.1)
     dv_i/dt = - sum_j (gamma-1) m_j u_j u_i [f_ij / q_i grad_i W(r_ij, H_i) + f_ji / q_j grad_i W(r_ij, H_j)]
     du_i/dt =   sum_j (gamma-1) m_j u_j u_i f_ij / q_i  v_ij . grad_i W(r_ij, H_i)
 

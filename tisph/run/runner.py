@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, Sequence
 
+from ..atomic import WriteError
 from ..integrator import InstabilityError
 from .schedule import last_output_index, output_schedule, passed
 from .signals import Interrupted, StopSignals
@@ -97,19 +98,16 @@ class SnapshotWriter:
         folder = self.directory / run.formulation if several else self.directory
         return folder / f"snapshot_{run.snapshot_index:04d}.hdf5"
 
-    def write(self, run: Run, several: bool = False, path=None) -> Optional[Path]:
-        """Write one run's snapshot; a failed write (disk full, ...) is logged and returns None."""
+    def write(self, run: Run, several: bool = False, path=None) -> Path:
+        """Write one run's snapshot; a failed write (disk full, ...) raises
+        :class:`tisph.atomic.WriteError`, which stops the run (:meth:`Runner.run`)."""
         from .. import checkpoint
 
         path = Path(path) if path is not None else self.path(run, several)
         meta = dict(self.meta, formulation=run.formulation, snapshot_index=run.snapshot_index,
                     stalled=run.stalled, series=run.series)
         t0 = time.perf_counter()
-        try:
-            checkpoint.write_simulation_snapshot(path, run.sim, parameters=self.parameters, code=self.code, runner=meta)
-        except (OSError, ValueError) as exc:
-            log.error("could not write snapshot %s: %s", path, exc)
-            return None
+        checkpoint.write_simulation_snapshot(path, run.sim, parameters=self.parameters, code=self.code, runner=meta)
         run.snapshot_seconds += time.perf_counter() - t0
         log.info("snapshot %s (t = %.6g, step %d)", path, run.sim.time, run.sim.stats.steps)
         run.snapshots.append(str(path))
@@ -137,8 +135,10 @@ class Runner:
     """Step ``runs`` to ``t_end``; see the module docstring.
 
     ``outcome`` after :meth:`run`: "finished", "limit" (max_steps or the wall-clock limit),
-    "unstable", "interrupted" (a signal) or "stopped" (an observer's :class:`StopRun`); each
-    run's ``status`` says the same in words, as summary.json records it.
+    "unstable", "interrupted" (a signal), "stopped" (an observer's :class:`StopRun`) or "write
+    failed" (an output could not be written, :class:`tisph.atomic.WriteError`: the run stops at
+    once, without the final snapshot it could not write); each run's ``status`` says the same in
+    words, as summary.json records it.
     """
 
     def __init__(self, runs: Sequence[Run], *, t_end: float, output_dt: float, snapshot_dt: float = 0.0,
@@ -291,15 +291,26 @@ class Runner:
             self.outcome = "interrupted"
             for run in self.runs:
                 run.status = "interrupted"
+        except WriteError as exc:
+            self._write_failed(exc)
         finally:
             if signals is not None:
                 signals.finishing()  # from here on a signal is recorded and the run finishes
-        if signals is None or not signals.hard:
-            for run in self.runs:
-                if not run.status.startswith("unstable") and self.snapshots is not None:
-                    self.snapshots.write(run, len(self.runs) > 1)
+        if (signals is None or not signals.hard) and self.outcome != "write failed":
+            try:
+                for run in self.runs:
+                    if not run.status.startswith("unstable") and self.snapshots is not None:
+                        self.snapshots.write(run, len(self.runs) > 1)
+            except WriteError as exc:
+                self._write_failed(exc)
         self._notify("finished")
         return self.outcome
+
+    def _write_failed(self, exc: Exception) -> None:
+        """An output could not be written: the run stops where it is (``outcome`` "write failed")."""
+        self.outcome, self.error = "write failed", str(exc)
+        for run in self.runs:
+            run.status = f"failed: {exc}"
 
     def interrupted(self) -> Optional[str]:
         """The name of the stop signal that arrived, if any (also after :meth:`run`)."""

@@ -1,0 +1,111 @@
+"""The cost table behind every run's time estimate: each scene at its defaults, each formulation.
+
+    python benchmarks/bench_costs.py [--scenes kh,blob,square,contact,sod] [--out apps/costs.json] [--merge]
+
+For every scene and every formulation of ``tisph.formulations.COMPARE`` it runs
+``python -m tisph.apps.<scene> --formulation F`` at the scene's defaults twice as a
+subprocess: once with a fresh Taichi offline cache (``TISPH_CACHE_DIR``, kernels compile) and
+once more on the same cache (they load).  From the runs' own ``summary.json`` it records
+
+* ``particles`` and ``steps`` of each formulation, and the scene's ``n``, ``t_end``,
+  ``resolution`` and ``output_dt``: what was run;
+* ``us_per_particle_step``: the warm run's stepping time less ``apps/_size.STEP_OVERHEAD_S`` per
+  step, per particle and step;
+* ``frames`` and ``seconds_per_image``: what the frames cost (2D scenes);
+* ``fixed_seconds``: the warm run's wall time less stepping and frames (initial state, the
+  first passes, diagnostics, snapshots, the video);
+* ``compile_seconds``: cold wall time less warm wall time (the kernels of one engine);
+* ``wall_seconds_warm`` / ``wall_seconds_cold``: the two runs' own wall times.
+
+and writes them with the machine's load average and core count to the table
+(``apps/costs.json``, which ``apps/_size.estimate`` reads).  Run it on an idle machine: the
+table is what ``--dry-run`` and every run's opening line quote.  A full run takes about 15
+minutes on 2 cores.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from apps._size import STEP_OVERHEAD_S  # noqa: E402  (the model the table feeds)
+from apps.__main__ import SCENES  # noqa: E402
+from tisph.formulations import COMPARE  # noqa: E402
+
+
+def run_scene(scene: str, formulation: str, out: Path, cache: Path) -> dict:
+    """One default run of ``scene`` with ``formulation``; its summary.json."""
+    env = dict(os.environ, TISPH_CACHE_DIR=str(cache))
+    cmd = [sys.executable, "-m", f"tisph.apps.{scene}", "--formulation", formulation, "--quiet", "--out", str(out)]
+    done = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=out.parent)
+    if done.returncode:
+        raise SystemExit(f"{' '.join(cmd[2:])} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+    return json.loads((out / "summary.json").read_text())
+
+
+def entry(cold: dict, warm: dict) -> dict:
+    """The table's entry of one scene and formulation from its cold and warm summaries."""
+    run = next(iter(warm["runs"].values())) if "runs" in warm else warm
+    steps = int(run["steps"])
+    particles = int(warm["n_particles"])
+    stepping = float(run["step_seconds"])
+    render = warm.get("render") or {}
+    frames = int(render.get("frames", 0))
+    per_image = float(render.get("seconds_per_image", 0.0))
+    return {
+        "particles": particles, "steps": steps,
+        "us_per_particle_step": (stepping / steps - STEP_OVERHEAD_S) / particles * 1e6,
+        "frames": frames, "seconds_per_image": per_image,
+        "fixed_seconds": float(warm["wall_seconds"]) - stepping - frames * per_image,
+        "compile_seconds": max(0.0, float(cold["wall_seconds"]) - float(warm["wall_seconds"])),
+        "wall_seconds_warm": float(warm["wall_seconds"]), "wall_seconds_cold": float(cold["wall_seconds"]),
+    }
+
+
+def scene_defaults(scene: str) -> dict:
+    """The run.* defaults of ``scene`` that the estimate scales from."""
+    import importlib
+
+    params = importlib.import_module(f"tisph.apps.{scene}").SCENE.parameters()
+    return {"n": params["run.n"], "t_end": params["run.t_end"], "resolution": params["run.resolution"],
+            "output_dt": params["run.output_dt"]}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", default=",".join(SCENES))
+    parser.add_argument("--out", default=str(ROOT / "apps" / "costs.json"))
+    parser.add_argument("--merge", action="store_true", help="keep the table's other scenes (re-measure some)")
+    args = parser.parse_args(argv)
+    table = {"machine": {"cores": os.cpu_count(), "load_before": os.getloadavg()[0]}, "scenes": {}}
+    if args.merge and Path(args.out).is_file():
+        table["scenes"] = json.loads(Path(args.out).read_text())["scenes"]
+    with tempfile.TemporaryDirectory() as work:
+        work = Path(work)
+        for scene in args.scenes.split(","):
+            row = dict(scene_defaults(scene), formulations={})
+            for formulation in COMPARE:
+                cache = work / f"cache-{scene}-{formulation}"
+                cold = run_scene(scene, formulation, work / f"{scene}-{formulation}-cold", cache)
+                warm = run_scene(scene, formulation, work / f"{scene}-{formulation}-warm", cache)
+                row["formulations"][formulation] = entry(cold, warm)
+                got = row["formulations"][formulation]
+                print(f"{scene} {formulation}: {got['particles']} particles, {got['steps']} steps, "
+                      f"{got['us_per_particle_step']:.2f} us/particle-step, warm {got['wall_seconds_warm']:.1f} s, "
+                      f"cold {got['wall_seconds_cold']:.1f} s", flush=True)
+            table["scenes"][scene] = row
+            table["machine"]["load_after"] = os.getloadavg()[0]
+            Path(args.out).write_text(json.dumps(table, indent=1) + "\n")  # after each scene: nothing lost
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

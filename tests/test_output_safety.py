@@ -58,6 +58,20 @@ def test_a_full_disk_stops_the_run_with_one_line_exit_3_and_a_summary(tmp_path, 
     assert leftovers(out) == []
 
 
+def test_a_snapshot_that_would_not_fit_is_refused_before_hdf5_starts(tmp_path, capsys, monkeypatch):
+    import shutil as shutil_module
+    from collections import namedtuple
+
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil_module, "disk_usage", lambda path: usage(10 ** 9, 10 ** 9 - 1000, 1000))
+    out = tmp_path / "run"
+    code, _, err = run(sod, SOD + ["--out", str(out)], capsys)
+    assert code == EXIT_OUTPUT
+    assert err.strip().startswith(f"error: cannot write {out / 'snapshots' / 'snapshot_0000.hdf5'}: No space left "
+                                  f"on device (about 0.")
+    assert "MiB needed, 0.00 MiB free)" in err and leftovers(out) == []
+
+
 def test_a_final_snapshot_that_cannot_be_written_is_not_a_success(tmp_path, capsys):
     out = tmp_path / "run"
     out.mkdir()

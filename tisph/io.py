@@ -628,6 +628,31 @@ def _dissipation_attributes(hydro, scheme: Dict[str, Any]) -> None:
         hydro.attrs["Diffusion beta"] = _f32(0.0)
 
 
+def _check_free_space(target: Path, state: ParticleState, *arrays) -> None:
+    """WriteError before HDF5 starts when the file system lacks room for the snapshot: HDF5 that
+    runs out of space mid-file can leave the process in a state that crashes at exit."""
+    import shutil
+
+    from .atomic import WriteError
+
+    # the particle fields (coordinates and velocities padded to 3 columns, SmoothingLengths beside
+    # KernelSupportRadii), the derived and extra datasets, a quarter for chunking, and the groups
+    fields = 3 * state.x.nbytes / state.dim + 3 * state.v.nbytes / state.dim + 2 * state.h.nbytes
+    fields += state.m.nbytes + state.u.nbytes + 8 * state.n
+    fields += sum(np.asarray(a).nbytes for group in arrays for a in (group or {}).values())
+    needed = 2 ** 16 + 1.25 * fields
+    directory = target.parent
+    while not directory.exists() and directory != directory.parent:
+        directory = directory.parent
+    try:
+        free = shutil.disk_usage(directory).free
+    except OSError:
+        return  # no figure: the write itself reports what goes wrong
+    if free < needed:
+        raise WriteError(target, f"No space left on device (about {needed / 2 ** 20:.2f} MiB needed, "
+                                 f"{free / 2 ** 20:.2f} MiB free)")
+
+
 def write_snapshot(path: PathLike, state: ParticleState, *, derived: Optional[Dict[str, np.ndarray]] = None,
                    scheme: Dict[str, Any], parameters: Dict[str, Any],
                    code: Optional[Dict[str, Any]] = None,
@@ -663,6 +688,7 @@ def write_snapshot(path: PathLike, state: ParticleState, *, derived: Optional[Di
     if "InitialConditions:periodic" not in encoded_parameters:
         encoded_parameters["InitialConditions:periodic"] = "1"
 
+    _check_free_space(target, state, derived_arrays, extra_arrays)
     with atomic_path(target) as tmp:
         with h5py.File(tmp, "w") as f:
             _write_header(f, state, run_name)

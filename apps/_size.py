@@ -17,7 +17,8 @@ settings scales from there: the steps as n t_end (the time step falls as h, so a
 stepping as particles x steps, the frames as their count and pixels; a formulation the table
 lacks takes its family's (``standard-gradh`` -> ``standard``, ``energy-seed`` -> ``energy``).
 The figures hold for the machine the table was measured on (its core count is in the table);
-numerics other than the scene's defaults change the cost per step, which the estimate says.
+numerics or a scene setting other than the defaults (a relaxed start, another variant) change the
+cost, which the estimate says.
 """
 from __future__ import annotations
 
@@ -73,10 +74,10 @@ class RunSize:
         text = f"about {self.particles:,} particles, {format_bytes(self.bytes)} of memory"
         if self.seconds is None:
             return text + "; no measured cost for this scene (benchmarks/bench_costs.py), so no time estimate"
-        text += (f", about {self.steps:,} steps; expected wall time about {_duration(self.seconds)} (about "
-                 f"{_duration(self.seconds + self.compile_seconds)} on a first run, while the kernels compile)")
+        text += (f", about {self.steps:,} steps; expected wall time {_duration(self.seconds)} "
+                 f"({_duration(self.seconds + self.compile_seconds)} on a first run, which compiles the kernels)")
         if not self.numerics_as_measured:
-            text += "; measured with the scene's default numerics, yours differ"
+            text += "; measured at the scene's own settings, yours differ (a rougher figure)"
         return text
 
 
@@ -144,7 +145,8 @@ def estimate(scene, params, formulations) -> RunSize:
         steps_total = max(steps_total, steps)
     if seconds is not None and params["run.max_wall_seconds"]:
         seconds = min(seconds, params["run.max_wall_seconds"])
-    as_measured = all(params.is_default(key) for key in params if key.startswith("sph.") and key != "sph.formulation")
+    as_measured = _initial_state_as_measured(scene, params) and all(
+        params.is_default(key) for key in params if key.startswith("sph.") and key != "sph.formulation")
     outputs, snapshots = output_counts(params, len(formulations))
     image = 0
     if scene.has_frames and params["run.frames"]:

@@ -157,8 +157,8 @@ def test_dry_run_sizes_the_run_and_writes_nothing(scene_name, n, tmp_path, capsy
     assert main(scene, ["--n", str(n), "--dry-run", "--out", str(out)]) == 0
     assert not out.exists()
     line = capsys.readouterr().out.strip().splitlines()[-1]
-    match = re.search(r"about ([\d,]+) particles, (.+) of memory, about ([\d,]+) steps; expected wall time about "
-                      r".+ \(about .+ on a first run, while the kernels compile\); nothing written", line)
+    match = re.search(r"about ([\d,]+) particles, (.+) of memory, about ([\d,]+) steps; expected wall time "
+                      r".+ \(.+ on a first run, which compiles the kernels\); nothing written", line)
     assert match, line
     params = scene.parameters()
     params.set("run.n", n)

@@ -31,7 +31,8 @@ from tisph.kernels import KERNEL_NAMES
 from tisph.params import Param, Parameters, plain
 from tisph.run import Run, SnapshotWriter, last_output_index  # noqa: F401 (SnapshotWriter: re-exported)
 
-from ._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OUTPUT, EXIT_UNSTABLE, BadInput, OneLineParser  # noqa: F401 (re-exported)
+from ._errors import (EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OUTPUT, EXIT_UNSTABLE,  # noqa: F401 (re-exported)
+                      BadInput, OneLineParser)
 from ._outdir import OutputDirectory, scene_output_patterns
 from ._runs import RunContext, make_runner, restore_run, sim_config, write_summary  # noqa: F401 (re-exported)
 
@@ -107,17 +108,20 @@ def warn_inactive(params: Parameters) -> None:
 RUN_PARAMETERS = {
     "run.n": Param(100, "resolution: particles per unit length (--n)", at_least=1),
     "run.t_end": Param(1.0, "end time (--t-end)", at_least=0.0, restart_may_change=True),
-    "run.max_steps": Param(0, "stop after this many steps; 0 = no limit (--max-steps)", at_least=0, restart_may_change=True),
+    "run.max_steps": Param(0, "stop after this many steps; 0 = no limit (--max-steps)", at_least=0,
+                           restart_may_change=True),
     "run.max_wall_seconds": Param(0.0, "stop this many seconds after the start; 0 = no limit (--max-wall)",
                                    at_least=0.0, restart_may_change=True),
-    "run.output_dt": Param(0.1, "interval of outputs: diagnostics and frames", above=0.0, restart_may_change=True),
+    "run.output_dt": Param(0.1, "interval of outputs: diagnostics and frames", above=0.0,
+                           restart_may_change=True),
     "run.frames": Param(True, "draw frames, video and plots (--no-frames: false)", restart_may_change=True),
     "run.fps": Param(24, "frames per second of the video", above=0, restart_may_change=True),
     "run.resolution": Param(512, "frame width in pixels", at_least=16, restart_may_change=True),
     "run.precision": Param("f64", "floating-point precision: f64 or f32 (--precision)"),
     "run.threads": Param(0, "CPU threads; 0 = all (--threads)", at_least=0, restart_may_change=True),
     "run.compare": Param(False, "run standard and energy SPH side by side (--compare)"),
-    "run.progress_seconds": Param(2.0, "seconds between progress lines (0: every step)", at_least=0.0, restart_may_change=True),
+    "run.progress_seconds": Param(2.0, "seconds between progress lines (0: every step)", at_least=0.0,
+                                  restart_may_change=True),
     "run.max_projected_steps": Param(20_000_000, "stop as unstable when the time step would need more "
                                                  "steps than this to finish", at_least=1, restart_may_change=True),
     "run.snapshots": Param(True, "write restart snapshots (the final one at least)", restart_may_change=True),

@@ -35,7 +35,8 @@ def sim_config(scene: Scene, params: Parameters, formulation: str):
                      guard=sph["guard"], cell_fraction=sph["cell_fraction"],
                      conductivity=sph["conductivity"], conductivity_signal=sph["conductivity_signal"],
                      alpha_switch=sph["alpha_switch"],
-                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"], h_continuous=sph["h_continuous"], h_from=sph["h_from"],
+                     alpha_min=sph["alpha_min"], alpha_decay=sph["alpha_decay"],
+                     h_continuous=sph["h_continuous"], h_from=sph["h_from"],
                      h_phase_max=sph["h_phase_max"],
                      gradient=sph["gradient"], gradient_condition=sph["gradient_condition"],
                      reconstruct=sph["reconstruct"], reconstruct_shock=sph["reconstruct_shock"])

@@ -100,10 +100,17 @@ def analyse_scene(scene, params, args) -> int:
     errors = {ANALYSED: scene.evaluate(run, params)}
     ctx.extra["errors"] = errors
     ctx.extra.setdefault("summary", {}).update(analysed=str(args.analyse), files=[str(p) for p in paths])
-    # SWIFT's snapshots record neither its steps nor its timings: left out, not reported as 0
-    ctx.extra["not_measured"] = ("steps", "microseconds_per_particle_step", "step_seconds",
-                                 "density_passes_per_step", "density_sums_per_step", "min_dt", "guards",
+    # SWIFT's snapshots record neither its steps nor its timings: taken from its timesteps.txt
+    # where the directory has one, left out (null, not 0) otherwise
+    timesteps = swift.read_timesteps(args.analyse)
+    ctx.extra["not_measured"] = ("density_passes_per_step", "density_sums_per_step", "min_dt", "guards",
                                  "guard_first", "h_unconverged_steps", "seconds", "snapshot_seconds")
+    if timesteps is None:
+        ctx.extra["not_measured"] += ("steps", "microseconds_per_particle_step", "step_seconds")
+    else:
+        run.sim.stats.steps = timesteps["steps"]
+        run.step_seconds = timesteps["wall_seconds"]
+        ctx.extra["summary"]["swift_run"] = timesteps
     outputs.finish()
     if scene.finish:
         scene.finish(ctx)

@@ -308,8 +308,10 @@ def snapshot_paths(directory) -> list:
                                      f"group); move it out of {directory}")
                 header = f["Header"].attrs
                 t = float(np.asarray(header.get("Time", 0.0)).reshape(-1)[0])
-                shape = (int(np.asarray(header.get("Dimension", 3)).reshape(-1)[0]),
-                         tuple(np.asarray(header["BoxSize"], dtype=np.float64).reshape(-1).round(12)),
+                dim = int(np.asarray(header.get("Dimension", 3)).reshape(-1)[0])
+                box = np.asarray(header["BoxSize"], dtype=np.float64).reshape(-1)
+                box = np.repeat(box, 3) if box.size == 1 else box
+                shape = (dim, [round(float(b), 12) for b in box[:dim]],  # the padding axes do not count
                          int(f["PartType0"]["ParticleIDs"].shape[0]) if "ParticleIDs" in f["PartType0"] else -1)
                 paths.append((t, "Densities" not in f["PartType0"], path))
         except OSError as exc:
@@ -318,10 +320,42 @@ def snapshot_paths(directory) -> list:
             first = (path, shape)
         elif shape != first[1]:
             raise ValueError(f"{path} is of another run than {first[0].name} (dimension, box, particles "
-                             f"{shape} against {first[1]}): one run's files per directory")
+                             f"{shape[0]}D, {shape[1]}, {shape[2]} against {first[1][0]}D, {first[1][1]}, "
+                             f"{first[1][2]}): one run's files per directory")
     if not paths:
         raise ValueError(f"{directory}: holds no SWIFT snapshot (*.hdf5 with Header and PartType0)")
     kept = {}
     for t, is_ics, path in sorted(paths):
         kept.setdefault(round(t, 12), path)
     return [kept[t] for t in sorted(kept)]
+
+
+def read_timesteps(directory) -> Optional[dict]:
+    """What SWIFT's ``timesteps*.txt`` in ``directory`` says of its run, or None without one:
+    ``steps`` (the last step's number), ``wall_seconds`` (the sum of the steps' wall-clock
+    times), ``updates`` (particle updates over all steps) and, from the header, ``revision``,
+    ``threads`` and ``config`` (the configure line).  Rows follow SWIFT's layout: Step, Time,
+    Scale-factor, Redshift, Time-step, two Time-bins, Updates, g-, s-, Sink- and b-Updates,
+    Wall-clock time [ms], Props, Dead time [ms]."""
+    files = sorted(Path(directory).glob("timesteps*.txt"))
+    if not files:
+        return None
+    header, rows = {}, []
+    for line in files[0].read_text(errors="replace").splitlines():
+        if line.startswith("#"):
+            key, _, value = line[1:].partition(":")
+            header.setdefault(key.strip(), value.strip().strip("'"))
+            continue
+        parts = line.split()
+        if len(parts) >= 15:
+            try:
+                rows.append([float(p) for p in parts])
+            except ValueError:
+                continue
+    if not rows:
+        return None
+    threads = header.get("Number of threads", "")
+    return {"file": files[0].name, "steps": int(rows[-1][0]), "wall_seconds": sum(r[-3] for r in rows) / 1e3,
+            "updates": int(sum(r[7] for r in rows)), "revision": header.get("Revision"),
+            "threads": int(threads) if threads.isdigit() else None, "config": header.get("Config")}
+

@@ -4,9 +4,12 @@ The particle count comes from the scene's own initial state at a small probe res
 (``PROBE_N`` particles per unit length, or n itself when smaller), scaled by (n / n_probe)^d:
 every scene places its particles on lattices, so the count grows as n^d to within the rounding
 of a few lattice rows (2% for KH at the default n = 64, 1% for the blob at n = 48).
-Memory: the count times ``BYTES_PER_PARTICLE`` of the dimension, the growth of the process's
-resident memory per particle measured by ``benchmarks/bench_engine.py`` (Taichi fields of the
-store and grid, host copies of the state, the runtime), rounded up.
+Memory: ``RUNTIME_BYTES``, what a run holds whatever its size (Python, Taichi's runtime, numpy,
+matplotlib: the peak resident set measured with ``/usr/bin/time -v`` is 138 MiB for
+``tisph sod --n 100 --no-frames`` and 211 MiB for ``tisph kh --t-end 0.05`` with frames), plus
+the count times ``BYTES_PER_PARTICLE`` of the dimension, the growth of the process's resident
+memory per particle measured by ``benchmarks/bench_engine.py`` (Taichi fields of the store and
+grid, host copies of the state), rounded up, and one frame's image.
 
 Wall time: from the cost table ``costs.json`` beside this module, which
 ``benchmarks/bench_costs.py`` measures by running every scene at its defaults with each
@@ -32,6 +35,7 @@ from pathlib import Path
 
 COSTS_PATH = Path(__file__).with_name("costs.json")
 PROBE_N = 32
+RUNTIME_BYTES = 200 * 2 ** 20
 BYTES_PER_PARTICLE = {1: 700, 2: 1000, 3: 1300}
 STEP_OVERHEAD_S = 1e-3  # kernel launches and Python per step, what small runs spend (report --quick)
 MAX_FILES = 10_000  # outputs (diagnostics and frames) or snapshots a run may write
@@ -152,7 +156,8 @@ def estimate(scene, params, formulations) -> RunSize:
     if scene.has_frames and params["run.frames"]:
         aspect = float(state.box[1] / state.box[0]) if dim > 1 else 1.0
         image = int(IMAGE_BYTES_PER_PIXEL * params["run.resolution"] ** 2 * aspect)
-    return RunSize(particles=particles, bytes=len(formulations) * particles * BYTES_PER_PARTICLE[dim] + image,
+    return RunSize(particles=particles,
+                   bytes=RUNTIME_BYTES + len(formulations) * particles * BYTES_PER_PARTICLE[dim] + image,
                    steps=steps_total, seconds=seconds, compile_seconds=compile_seconds,
                    numerics_as_measured=as_measured, outputs=outputs, snapshots=snapshots, image_bytes=image)
 

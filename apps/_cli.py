@@ -346,12 +346,11 @@ def load_restart(scene: Scene, params: Parameters, path: str):
 def snapshot_parameters(scene: Scene, snapshot) -> dict:
     """The scene's parameters that ``snapshot`` stores, as typed values."""
     stored = scene.parameters()
-    for key, value in snapshot.parameters.items():
-        dotted = key.replace(":", ".", 1)
+    keys = [key.replace(":", ".", 1) for key in snapshot.parameters]
+    for dotted, value in zip(keys, snapshot.parameters.values()):
         if dotted in stored:
             stored.set(dotted, value)
-    return {key.replace(":", ".", 1): stored[key.replace(":", ".", 1)] for key in snapshot.parameters
-            if key.replace(":", ".", 1) in stored}
+    return {dotted: stored[dotted] for dotted in keys if dotted in stored}
 
 
 def check_restart(scene: Scene, params: Parameters, snapshot) -> None:

@@ -86,9 +86,8 @@ class OutputDirectory:
 
     def release(self) -> None:
         if self._handle is not None:
-            with_path = self.path / LOCK_NAME
             try:
-                with_path.unlink()
+                (self.path / LOCK_NAME).unlink()
             except OSError:
                 pass  # already gone, or a read-only directory: the flock goes with the handle anyway
             self._handle.close()

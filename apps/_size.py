@@ -130,7 +130,8 @@ def estimate(scene, params, formulations) -> RunSize:
     particles = int(round(state.n * (n / probe_n) ** dim))
     steps_total, seconds, compile_seconds = 0, 0.0, 0.0
     rows = [cost_entry(scene.name, formulation) for formulation in formulations]
-    if rows and rows[0] is not None and n == rows[0]["n"] and _initial_state_as_measured(scene, params):
+    state_as_measured = _initial_state_as_measured(scene, params)
+    if rows and rows[0] is not None and n == rows[0]["n"] and state_as_measured:
         particles = rows[0]["cost"]["particles"]  # the measured count, exact at the scene's defaults
     for row in rows:
         if row is None:
@@ -149,7 +150,7 @@ def estimate(scene, params, formulations) -> RunSize:
         steps_total = max(steps_total, steps)
     if seconds is not None and params["run.max_wall_seconds"]:
         seconds = min(seconds, params["run.max_wall_seconds"])
-    as_measured = _initial_state_as_measured(scene, params) and all(
+    as_measured = state_as_measured and all(
         params.is_default(key) for key in params if key.startswith("sph.") and key != "sph.formulation")
     outputs, snapshots = output_counts(params, len(formulations))
     image = 0

@@ -77,27 +77,18 @@ def _number(text, name: str, kind=float):
 
 
 def _snapshot_files(directory: Path) -> list:
-    """tisph's snapshot_NNNN.hdf5, else SWIFT's <basename>_NNNN.hdf5, of which one file per time
-    (SWIFT can write a second file at its end time; the first one of a time is drawn)."""
+    """tisph's snapshot_NNNN.hdf5, else SWIFT's files (<basename>_NNNN.hdf5) as
+    :func:`tisph.swift.snapshot_paths` orders them: one file per time (SWIFT can write a second
+    file at its end time), one run's files only."""
+    from tisph import swift
+
     own = sorted(directory.glob("snapshot_*.hdf5"))
-    return own or _one_per_time(sorted(directory.glob("*_[0-9][0-9][0-9][0-9].hdf5")))
-
-
-def _one_per_time(files: list) -> list:
-    import h5py
-
-    kept, seen = [], set()
-    for path in files:
-        try:
-            with h5py.File(path, "r") as f:
-                t = round(float(np.asarray(f["Header"].attrs["Time"]).reshape(-1)[0]), 12)
-        except (OSError, KeyError):
-            kept.append(path)  # unreadable here: io.load names the problem when it is drawn
-            continue
-        if t not in seen:
-            seen.add(t)
-            kept.append(path)
-    return kept
+    if own or not any(directory.glob("*_[0-9][0-9][0-9][0-9].hdf5")):
+        return own
+    try:
+        return swift.snapshot_paths(directory)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
 
 
 def _panel_directories(directory: Path) -> list:

@@ -43,6 +43,7 @@ beyond the particles into the ``/TisphRestart`` group and reads it back).
 from __future__ import annotations
 
 import datetime
+import functools
 import json
 import logging
 import math
@@ -574,7 +575,7 @@ def _write_metadata_groups(f: h5py.File, kernel: str, dim: int, scheme: dict, sc
     code_group.attrs["HDF5 library version"] = _text(h5py.version.hdf5_version)
     code_group.attrs["h5py version"] = _text(h5py.version.version)
     code_group.attrs["numpy version"] = _text(np.__version__)
-    for key, value in dict(_code_entries(), **code).items():
+    for key, value in {**_code_entries(), **code}.items():
         if not isinstance(key, str) or not key or "/" in key:
             raise ValueError(f"code entry name {key!r} is not a valid attribute name")
         if isinstance(value, (bool, np.bool_)):
@@ -587,6 +588,7 @@ def _write_metadata_groups(f: h5py.File, kernel: str, dim: int, scheme: dict, sc
             code_group.attrs[key] = _text(value)
 
 
+@functools.lru_cache(maxsize=1)
 def _code_entries() -> Dict[str, str]:
     """The /Code entries SWIFT writes and swiftsimio's ``code_info``, ``compiler_info`` and
     ``library_info`` read, filled with what holds for tisph: Taichi compiles the kernels (LLVM on

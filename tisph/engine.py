@@ -162,8 +162,10 @@ class Engine:
         def force_body(i, j, dx, r):
             out = ti.Vector([0.0] * (d + 2))
             if r > 0.0:
-                grad = form.mean_gradient(i, j, dx, r)
-                fij = form.force_pair(i, j, dx, r, grad)
+                gi = form.support_gradient(i, dx, r)
+                gj = form.support_gradient(j, dx, r)
+                grad = 0.5 * (gi + gj)  # grad_i Wbar_ij
+                fij = form.force_pair(i, j, dx, r, gi, gj)
                 for k in ti.static(range(d + 1)):
                     out[k] = fij[k]
                 c_i = st.cs[i]
@@ -215,11 +217,11 @@ class Engine:
         def limited_sum(s_i, s_j):
             """Phi (s_i + s_j) with the van Leer (1974) limiter Phi = 4 q / (1 + q)^2, q = s_i / s_j
             (0 where the two slopes disagree in sign): the slopes' share of the jump between the
-            particles that the reconstruction removes (Frontiere, Raskin & Owen 2017, sec. 2.3)."""
+            particles that the reconstruction removes (Frontiere, Raskin & Owen 2017, sec. 2.3).
+            Written as 4 s_i s_j / (s_i + s_j), the same number with one division."""
             result = 0.0
             if s_i * s_j > 0.0:
-                q = s_i / s_j
-                result = 4.0 * q / ((1.0 + q) * (1.0 + q)) * (s_i + s_j)
+                result = 4.0 * s_i * s_j / (s_i + s_j)
             return result
 
         @ti.func
@@ -243,16 +245,28 @@ class Engine:
             return out
 
         @ti.func
-        def slope_pair(i, j, dx, r):
-            """V_j (v_j - v_i) (x) G_ij and V_j (u_j - u_i) G_ij: one term of the slope estimates."""
-            out = ti.Vector([0.0] * (d * d + d))
+        def moment_slope_pair(i, j, dx, r):
+            """One term of tau_i (:func:`moment_pair`) and of the slopes' two sums: the moments
+            V_j (f_j - f_i) x_ji W(r, H_i), which C_i turns into the integral approach's
+            sum_j V_j (f_j - f_i) G_ij once tau_i is summed, and V_j (f_j - f_i) grad_i W(r, H_i),
+            the kernel gradient's, for a particle whose tau_i cannot be inverted; f = v, u.
+            Layout: tau (d*d), the x_ji moments of v (d*d) and u (d), the kernel's of v and u."""
+            s = ti.static(d * d)
+            m = ti.static(d * d + d)
+            out = ti.Vector([0.0] * (d * d + 2 * m))
             if 0.0 < r < st.h[i]:
-                g = form.integral_gradient(i, dx, r) * (st.m[j] / st.rho[j])
+                volume = st.m[j] / st.rho[j]
+                w = kernel.w(r, st.h[i]) * volume
+                kg = (kernel.dw_dr(r, st.h[i]) / r * volume) * dx
                 dv = st.vp[j] - st.vp[i]
+                du = st.up[j] - st.up[i]
                 for a in ti.static(range(d)):
                     for b in ti.static(range(d)):
-                        out[a * d + b] = dv[a] * g[b]
-                    out[d * d + a] = (st.up[j] - st.up[i]) * g[a]
+                        out[a * d + b] = w * dx[a] * dx[b]
+                        out[s + a * d + b] = -w * dv[a] * dx[b]
+                        out[s + m + a * d + b] = dv[a] * kg[b]
+                    out[s + s + a] = -w * du * dx[a]
+                    out[s + m + s + a] = du * kg[a]
             return out
 
         @ti.func
@@ -267,13 +281,13 @@ class Engine:
             return out
 
         if self.key.gradient == "linear" or reconstruct:
-            self._moment_gather = self.grid.make_gather(moment_pair, add)
+            self._moment_gather = self.grid.make_gather(moment_pair, add, own_support=True)
         if reconstruct:
-            self._slope_gather = self.grid.make_gather(slope_pair, add)
-            self._shock_gather = self.grid.make_gather(shock_pair, larger)
+            self._moment_slope_gather = self.grid.make_gather(moment_slope_pair, add, own_support=True)
+            self._shock_gather = self.grid.make_gather(shock_pair, larger, own_support=True)
         if self.key.h_continuous:
             self._continuity_gather = self.grid.make_gather(continuous_support, larger)
-        self._density_gather = self.grid.make_gather(form.density_pair, add)
+        self._density_gather = self.grid.make_gather(form.density_pair, add, own_support=form.own_support_density)
         self._force_gather = self.grid.make_gather(force_body, force_reduce)
 
     @ti.kernel
@@ -360,30 +374,39 @@ class Engine:
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):
             tot = self._moment_gather(i, ti.Vector([0.0] * (d * d)))
-            tau = ti.Matrix([[tot[a * d + b] for b in ti.static(range(d))] for a in ti.static(range(d))])
-            det = tau.determinant()
-            ok = 0
-            c = ti.Vector([0.0] * (d * d))
-            if det > 0.0:
-                inv = tau.inverse()
-                norm = ti.sqrt((tau * tau).sum())
-                norm_inv = ti.sqrt((inv * inv).sum())
-                if norm * norm_inv <= max_condition * d:
-                    ok = 1
-                    for a in ti.static(range(d)):
-                        for b in ti.static(range(d)):
-                            c[a * d + b] = inv[a, b]
-            st.corr[i] = c
-            st.corr_ok[i] = ti.cast(ok, ti.i8)
-            if ok == 0:
-                fallbacks += 1
+            fallbacks += 1 - self._invert(i, tot, max_condition)
         return fallbacks
 
+    @ti.func
+    def _invert(self, i, tot, max_condition):
+        """C_i from tau_i (the first d*d entries of ``tot``, row-major) into ``store.corr``; returns
+        ``store.corr_ok[i]``: 1, or 0 where tau_i is singular or too badly conditioned."""
+        st = self.store
+        d = ti.static(self.key.dim)
+        tau = ti.Matrix([[tot[a * d + b] for b in ti.static(range(d))] for a in ti.static(range(d))])
+        det = tau.determinant()
+        ok = 0
+        c = ti.Vector([0.0] * (d * d))
+        if det > 0.0:
+            inv = tau.inverse()
+            norm = ti.sqrt((tau * tau).sum())
+            norm_inv = ti.sqrt((inv * inv).sum())
+            if norm * norm_inv <= max_condition * d:
+                ok = 1
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        c[a * d + b] = inv[a, b]
+        st.corr[i] = c
+        st.corr_ok[i] = ti.cast(ok, ti.i8)
+        return ok
+
     @ti.kernel
-    def slope_pass(self):
-        """The slopes of the reconstruction, grad v_i and grad u_i = sum_j V_j (f_j - f_i) G_ij with
-        the integral approach's G_ij (exact for linear fields; :meth:`correction_pass` first), and
-        from grad v_i the shock indicator
+    def correction_slope_pass(self, max_condition: ti.f64) -> ti.i32:
+        """:meth:`correction_pass` and, in the same gather, the slopes of the reconstruction,
+        grad v_i and grad u_i = sum_j V_j (f_j - f_i) G_ij with the integral approach's G_ij =
+        C_i x_ji W(r_ij, H_i) (exact for linear fields; the kernel's gradient where C_i falls
+        back), summed as the moments of :func:`moment_slope_pair` and multiplied by C_i once it is
+        known; returns the fallbacks.  From grad v_i the shock indicator
 
             s_i = max(0, -div v_i) H_i / c_i * B_i,   B_i = |div v_i|_- / (|div v_i|_- + |curl v_i|)
 
@@ -394,15 +417,30 @@ class Engine:
         shock (B = 1 in 1D)."""
         st = self.store
         d = ti.static(self.key.dim)
+        s0 = ti.static(d * d)
+        m = ti.static(d * d + d)
+        fallbacks = 0
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):
-            tot = self._slope_gather(i, ti.Vector([0.0] * (d * d + d)))
+            tot = self._moment_slope_gather(i, ti.Vector([0.0] * (d * d + 2 * m)))
+            ok = self._invert(i, tot, max_condition)
+            fallbacks += 1 - ok
             gv = ti.Vector([0.0] * (d * d))
             gu = ti.Vector([0.0] * d)
-            for k in ti.static(range(d * d)):
-                gv[k] = tot[k]
-            for k in ti.static(range(d)):
-                gu[k] = tot[d * d + k]
+            if ok == 1:
+                c = st.corr[i]
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        gv[a * d + b] = 0.0
+                        for e in ti.static(range(d)):
+                            gv[a * d + b] += c[b * d + e] * tot[s0 + a * d + e]
+                    for e in ti.static(range(d)):
+                        gu[a] += c[a * d + e] * tot[s0 + s0 + e]
+            else:
+                for k in ti.static(range(d * d)):
+                    gv[k] = tot[s0 + m + k]
+                for k in ti.static(range(d)):
+                    gu[k] = tot[s0 + m + s0 + k]
             st.gradv[i] = gv
             st.gradu[i] = gu
             divergence = 0.0
@@ -418,12 +456,13 @@ class Engine:
             if compression > 0.0:  # (0, not 0/0, in a gas at rest with c = 0)
                 s = compression * st.h[i] / st.cs[i] * (compression / (compression + rotation))
             st.shock[i] = s
+        return fallbacks
 
     @ti.kernel
     def shock_pass(self):
         """``store.shock_near``: the largest shock indicator within each particle's support, so
         that a pair next to a shock, where the flow already expands again, keeps the plain
-        viscosity that damps the post-shock noise (:meth:`slope_pass` first)."""
+        viscosity that damps the post-shock noise (:meth:`correction_slope_pass` first)."""
         st = self.store
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):

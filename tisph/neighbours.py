@@ -436,9 +436,11 @@ class NeighbourGrid:
         self._reach(self.n_cells)
 
     # -- the gather loop --------------------------------------------------------------------
-    def make_gather(self, body, reduce):
+    def make_gather(self, body, reduce, own_support: bool = False):
         """A Taichi function ``gather(i, init)`` folding ``reduce(acc, body(i, j, dx, r))`` over
-        every j with r_ij < max(H_i, H_j) (j = i included, with dx = 0).
+        every j with r_ij < max(H_i, H_j) (j = i included, with dx = 0), or with ``own_support``
+        over r_ij < H_i only: a body that vanishes outside i's own support is then not visited
+        there, and the search window is i's support, not its cell's reach.
 
         ``body`` and ``reduce`` are Taichi functions; ``dx`` is the minimum-image x_i - x_j.
         """
@@ -460,7 +462,9 @@ class NeighbourGrid:
                 if not exact_image:
                     dx = grid.min_image(dx)
                 r2 = dx.dot(dx)
-                Hij = ti.max(Hi, store.h[j])
+                Hij = Hi
+                if ti.static(not own_support):
+                    Hij = ti.max(Hi, store.h[j])
                 if ti.static(track):
                     examined += 1
                 if r2 < Hij * Hij:
@@ -528,7 +532,9 @@ class NeighbourGrid:
             xi = store.x[i]
             Hi = store.h[i]
             home = grid.linear_index(grid.cell_coords(xi))
-            R = ti.max(Hi, grid.cell_reach[home])
+            R = Hi
+            if ti.static(not own_support):
+                R = ti.max(Hi, grid.cell_reach[home])
             R2 = R * R
             lo, cnt = grid.search_window(xi, R)
             full0 = cnt[0] == grid.ncell[None][0]

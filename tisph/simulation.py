@@ -287,14 +287,16 @@ class Simulation:
     def _forces(self) -> None:
         t0 = _time.perf_counter()
         if self.config.uses_correction:
-            fallbacks = self.engine.correction_pass(self.config.gradient_condition)
+            if self.config.reconstruct == "linear":
+                fallbacks = self.engine.correction_slope_pass(self.config.gradient_condition)
+            else:
+                fallbacks = self.engine.correction_pass(self.config.gradient_condition)
             if fallbacks and not self.stats.gradient_fallbacks:
                 log.warning("%d correction matrices fell back to the kernel gradient at step %d, t = %.6g",
                             fallbacks, self.stats.steps, self.time)
             self.stats.gradient_fallbacks += fallbacks
             self.stats.guards["gradient_fallback"] = self.stats.gradient_fallbacks
         if self.config.reconstruct == "linear":
-            self.engine.slope_pass()
             self.engine.shock_pass()
         self.engine.force_pass()
         self.stats.seconds["force"] += _time.perf_counter() - t0

@@ -10,7 +10,8 @@ the driver loops in :mod:`tisph.simulation` call them and never the other way ro
   count] (``density_width`` entries; a formulation's own further sums sit in the extras);
 * ``finish_density(i, tot)``: from the whole density-sum vector ``tot`` set rho (and q), P (and the
   grad-h factor); ``newton_support(i, y, dydh)`` proposes H_i from H_i = 2 eta (omega_i / y_i)^(1/d);
-* ``force_pair(i, j, dx, r, grad)`` -> Vector[acc (d), du/dt], ``grad`` = grad_i Wbar_ij.
+* ``force_pair(i, j, dx, r, gi, gj)`` -> Vector[acc (d), du/dt], ``gi``, ``gj`` = grad_i W(r_ij, H_i) and
+  grad_i W(r_ij, H_j) (:meth:`GatherFormulation.support_gradient`, computed once per pair by the engine).
 
 Symmetrised kernel (Makino 2010; Hernquist & Katz 1989): Wbar_ij = [W(r, H_i) + W(r, H_j)] / 2.
 :class:`GatherFormulation` is the base of the grad-h formulations, whose density sums use each
@@ -60,6 +61,8 @@ class SymmetrisedFormulation:
     description = ""
     particle_fields: tuple = ()
     uses_gradh = False
+    #: whether density_pair vanishes for r >= H_i (the driver then visits only i's own support)
+    own_support_density = False
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
                  curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel"):
@@ -132,7 +135,7 @@ class SymmetrisedFormulation:
         terms antisymmetric."""
         st = self.store
         H = st.h[k]
-        g = (self.kernel.dw_dr(r, H) / r) * dx
+        g = ti.Vector([0.0] * self.dim)
         if st.corr_ok[k] == 1:
             w = self.kernel.w(r, H)
             c = st.corr[k]
@@ -141,6 +144,8 @@ class SymmetrisedFormulation:
                 for b in ti.static(range(self.dim)):
                     row += c[a * self.dim + b] * dx[b]
                 g[a] = -row * w
+        else:
+            g = (self.kernel.dw_dr(r, H) / r) * dx
         return g
 
     @ti.func
@@ -155,11 +160,6 @@ class SymmetrisedFormulation:
                 g = (self.kernel.dw_dr(r, self.store.h[k]) / r) * dx
         return g
 
-    @ti.func
-    def mean_gradient(self, i, j, dx, r):
-        """grad_i Wbar_ij = (1/2)[grad_i W(r, H_i) + grad_i W(r, H_j)] (zero at r = 0), each from
-        :meth:`support_gradient`."""
-        return 0.5 * (self.support_gradient(i, dx, r) + self.support_gradient(j, dx, r))
 
     @ti.func
     def velocity_sums(self, out, wj, vij, g):
@@ -246,13 +246,14 @@ class GatherFormulation(SymmetrisedFormulation):
     exactly; the Newton step of the base class is then exact Newton.  div v and curl v use
     grad W(r, H_i) as well.  Subclasses list ``n_extra`` further sums, computed by
     ``extra_pair(i, j, w, dwdh)`` from w = W(r_ij, H_i) and dwdh = dW/dH(r_ij, H_i), which
-    ``finish_density`` finds at ``tot[self.extra_offset + k]``.  The driver visits every pair
-    with r < max(H_i, H_j); pairs with r >= H_i add nothing here.
+    ``finish_density`` finds at ``tot[self.extra_offset + k]``.  The driver visits the pairs
+    with r < H_i only (``own_support_density``).
 
     With ``fixed_h`` the supports do not depend on the density and every grad-h factor is 1.
     """
 
     uses_gradh = True
+    own_support_density = True
     #: whether the grad-h terms hold with phase weights in the sum that sets H (``h_from = phase``)
     supports_phase = False
     n_extra = 0

@@ -78,11 +78,9 @@ class EnergySPH(GatherFormulation):
         st.gradh[i] = a
 
     @ti.func
-    def force_pair(self, i, j, dx, r, grad):
+    def force_pair(self, i, j, dx, r, gi, gj):
         st = self.store
         gm1 = self.gamma_minus_1()
-        gi = self.support_gradient(i, dx, r)
-        gj = self.support_gradient(j, dx, r)
         ui = st.up[i]
         uj = st.up[j]
         f_ij = 1.0 - st.gradh[i] * self.volume_weight(j) / (st.m[j] * uj)

@@ -47,7 +47,8 @@ class EnergySeedSPH(SymmetrisedFormulation):
         st.rho[i] = y / st.up[i]
 
     @ti.func
-    def force_pair(self, i, j, dx, r, grad):
+    def force_pair(self, i, j, dx, r, gi, gj):
+        grad = 0.5 * (gi + gj)  # grad_i Wbar_ij
         st = self.store
         gm1 = self.gamma_minus_1()
         ui = st.up[i]

@@ -30,7 +30,8 @@ class StandardSPH(SymmetrisedFormulation):
         st.P[i] = self.gamma_minus_1() * y * st.up[i]
 
     @ti.func
-    def force_pair(self, i, j, dx, r, grad):
+    def force_pair(self, i, j, dx, r, gi, gj):
+        grad = 0.5 * (gi + gj)  # grad_i Wbar_ij
         st = self.store
         term = st.P[i] / (st.rho[i] * st.rho[i]) + st.P[j] / (st.rho[j] * st.rho[j])
         out = ti.Vector([0.0] * (self.dim + 1))

@@ -41,10 +41,8 @@ class StandardGradhSPH(GatherFormulation):
         st.gradh[i] = f
 
     @ti.func
-    def force_pair(self, i, j, dx, r, grad):
+    def force_pair(self, i, j, dx, r, gi, gj):
         st = self.store
-        gi = self.support_gradient(i, dx, r)
-        gj = self.support_gradient(j, dx, r)
         term_i = st.gradh[i] * st.P[i] / (st.rho[i] * st.rho[i])
         term_j = st.gradh[j] * st.P[j] / (st.rho[j] * st.rho[j])
         out = ti.Vector([0.0] * (self.dim + 1))

@@ -19,7 +19,8 @@ and one whole step:
 * ``integrate``: the kick-drift (the closing kick and the time-step reduction are in ``close``);
 * ``step``: whole steps, for the share of Python overhead between the passes.
 
-Reported: the median time of each pass, microseconds per particle, nanoseconds per pair
+Reported: the median time of each pass, microseconds per particle (wall, and the process's CPU
+time over both threads: their ratio is the pass's parallel efficiency), nanoseconds per pair
 interaction (pairs with r < max(H_i, H_j), the gathers' count), and the pass's time against
 streaming its particle fields once at the triad's bandwidth (a lower bound on its memory
 traffic: ``bytes`` below).  The triad a[i] = b[i] + s c[i] runs as a Taichi kernel on float64
@@ -96,14 +97,16 @@ def profile(n: int, formulation: str, repeats: int, bandwidth: float) -> dict:
         passes["shock_near"] = engine.shock_pass
     passes["force"] = engine.force_pass
     times = {name: [] for name in passes}
+    cpu = {name: [] for name in passes}
     steps = []
     pairs = int(sim.store.arrays(("ngb",))["ngb"].sum())
     for _ in range(repeats):
         for name, run in passes.items():
             for _ in range(3):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 run()
                 times[name].append(time.perf_counter() - t0)
+                cpu[name].append(time.process_time() - c0)
         t0 = time.perf_counter()
         sim.step(dt)
         steps.append(time.perf_counter() - t0)
@@ -116,6 +119,7 @@ def profile(n: int, formulation: str, repeats: int, bandwidth: float) -> dict:
         seconds = statistics.median(values)
         stream = PASS_BYTES_2D[name] * sim.n / bandwidth
         result["passes"][name] = {"seconds": seconds, "us_per_particle": 1e6 * seconds / sim.n,
+                                  "cpu_us_per_particle": 1e6 * statistics.median(cpu[name]) / sim.n,
                                   "ns_per_pair": 1e9 * seconds / pairs if name not in ("neighbours",) else None,
                                   "bytes_per_particle": PASS_BYTES_2D[name], "over_stream": seconds / stream}
     return result
@@ -141,10 +145,11 @@ def main() -> None:
         per_step = r["step_us_per_particle"]
         print(f"n = {n}: {r['particles']} particles, {r['pairs'] / r['particles']:.1f} pairs per particle, "
               f"step {per_step:.2f} us/particle ({r['density_passes_per_step']:.2f} density passes per step)")
-        print(f"  {'pass':17s} {'us/particle':>11s} {'ns/pair':>8s} {'x stream':>9s}")
+        print(f"  {'pass':17s} {'us/particle':>11s} {'cpu us':>7s} {'ns/pair':>8s} {'x stream':>9s}")
         for name, p in r["passes"].items():
             pair = f"{p['ns_per_pair']:8.2f}" if p["ns_per_pair"] is not None else f"{'':8s}"
-            print(f"  {name:17s} {p['us_per_particle']:11.3f} {pair} {p['over_stream']:9.0f}")
+            print(f"  {name:17s} {p['us_per_particle']:11.3f} {p['cpu_us_per_particle']:7.3f} {pair} "
+                  f"{p['over_stream']:9.0f}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump({"bandwidth": bandwidth, "load": os.getloadavg()[0], "results": results}, fh, indent=1)

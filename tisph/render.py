@@ -68,6 +68,10 @@ class _ImageKernels:
         self.kernel = kernel
         self.dim = store.dim
         self._split_at_half = kernel.name == "cubic"
+        # each particle's (numerator weight, V_j) of the field being drawn (:meth:`_prepare`),
+        # so that the pixel loops read two numbers per particle instead of computing them
+        self.weight = ti.field(store.real, store.capacity)
+        self.volume = ti.field(store.real, store.capacity)
 
     # -- Taichi functions ------------------------------------------------------------------
     @ti.func
@@ -114,15 +118,24 @@ class _ImageKernels:
                     total += span * ti.static(_GL_WEIGHTS[k]) * self.kernel.w(ti.sqrt(R * R + z * z), H)
         return 2.0 * total
 
+    @ti.kernel
+    def _prepare(self, code: ti.i32):
+        """:meth:`_value` of every particle into ``weight`` and ``volume``."""
+        for j in range(self.store.size()):
+            self.weight[j], self.volume[j] = self._value(j, code)
+
     @ti.func
-    def _visit(self, p, c, code, column: ti.template()):
-        """Numerator and denominator contributions of the particles of cell ``c`` at point p."""
+    def _visit(self, p, c, code, column: ti.template(), exact):
+        """Numerator and denominator contributions of the particles of cell ``c`` at point p;
+        with ``exact`` p is already shifted to the cell's periodic image (no minimum image)."""
         grid = self.grid
         st = self.store
         num = 0.0
         den = 0.0
         for j in range(grid.cell_start[c], grid.cell_start[c + 1]):
-            d = grid.min_image(p - st.x[j])
+            d = p - st.x[j]
+            if not exact:
+                d = grid.min_image(d)
             if ti.static(column):
                 d[self.dim - 1] = 0.0
             r2 = d.dot(d)
@@ -133,9 +146,8 @@ class _ImageKernels:
                     w = self._column_kernel(ti.sqrt(r2), Hj)
                 else:
                     w = self.kernel.w(ti.sqrt(r2), Hj)
-                a, vol = self._value(j, code)
-                num += a * w
-                den += vol * w
+                num += self.weight[j] * w
+                den += self.volume[j] * w
         return num, den
 
     @ti.func
@@ -150,28 +162,41 @@ class _ImageKernels:
         den = 0.0
         full0 = cnt[0] == grid.ncell[None][0]
         full1 = cnt[1] == grid.ncell[None][1]
+        full2 = False
+        if ti.static(self.dim == 3):
+            full2 = cnt[2] == grid.ncell[None][2]
+        # a window narrower than the box on every axis: shift p to each cell's image once
+        exact = not (full0 or full1 or full2)
         for a in range(cnt[0]):
             g0 = grid.axis_gap(0, pw[0], lo[0] + a, full0)
-            c0 = grid.wrap_cell(0, lo[0] + a)
+            c0, s0 = grid.wrap_near(0, lo[0] + a)
             if g0 < R:
                 for b in range(cnt[1]):
                     g1 = grid.axis_gap(1, pw[1], lo[1] + b, full1)
-                    c01 = c0 * grid.ncell[None][1] + grid.wrap_cell(1, lo[1] + b)
+                    c1, s1 = grid.wrap_near(1, lo[1] + b)
+                    c01 = c0 * grid.ncell[None][1] + c1
+                    q = pw
+                    if exact:
+                        q[0] -= s0
+                        q[1] -= s1
                     if ti.static(self.dim == 2):
                         lim = grid.cell_hmax[c01]
                         if g0 * g0 + g1 * g1 < lim * lim:
-                            n_, d_ = self._visit(pw, c01, code, False)
+                            n_, d_ = self._visit(q, c01, code, False, exact)
                             num += n_
                             den += d_
                     else:
                         if g0 * g0 + g1 * g1 < R * R:
-                            full2 = cnt[2] == grid.ncell[None][2]
                             for e in range(cnt[2]):
                                 g2 = grid.axis_gap(2, pw[2], lo[2] + e, full2)
-                                c = c01 * grid.ncell[None][2] + grid.wrap_cell(2, lo[2] + e)
+                                c2, s2 = grid.wrap_near(2, lo[2] + e)
+                                c = c01 * grid.ncell[None][2] + c2
                                 lim = grid.cell_hmax[c]
                                 if g0 * g0 + g1 * g1 + g2 * g2 < lim * lim:
-                                    n_, d_ = self._visit(pw, c, code, False)
+                                    qz = q
+                                    if exact:
+                                        qz[2] -= s2
+                                    n_, d_ = self._visit(qz, c, code, False, exact)
                                     num += n_
                                     den += d_
         return num, den
@@ -205,7 +230,7 @@ class _ImageKernels:
                             c = c01 * nz + e
                             lim = grid.cell_hmax[c]
                             if g0 * g0 + g1 * g1 < lim * lim:
-                                n_, d_ = self._visit(pw, c, code, True)
+                                n_, d_ = self._visit(pw, c, code, True, False)
                                 num += n_
                                 den += d_
         return num, den
@@ -314,6 +339,7 @@ class Renderer:
             z0 = 0.0
         out = np.zeros((height, width), dtype=np.float64)
         t0 = time.perf_counter()
+        self._kernels._prepare(code)
         self._kernels._image(out, code, int(bool(normalise)), x0, y0, dx, dy, z0)
         self.last_seconds = time.perf_counter() - t0
         return out
@@ -328,6 +354,7 @@ class Renderer:
         width, height, x0, y0, dx, dy = self._layout(resolution, window)
         out = np.zeros((height, width), dtype=np.float64)
         t0 = time.perf_counter()
+        self._kernels._prepare(code)
         self._kernels._projection(out, code, int(bool(normalise)), x0, y0, dx, dy)
         self.last_seconds = time.perf_counter() - t0
         return out

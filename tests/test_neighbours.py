@@ -14,7 +14,7 @@ MAX_NGB = 400
 class PairLister:
     """Lists, for every particle, the ids of the particles the grid's gather visits."""
 
-    def __init__(self, n, dim, box, cell_fraction):
+    def __init__(self, n, dim, box, cell_fraction, own_support=False):
         self.store = ParticleStore(n, dim)
         st = self.store
         self.grid = NeighbourGrid(st, box, cell_fraction=cell_fraction, track_candidates=True,
@@ -35,7 +35,7 @@ class PairLister:
         def add(a, b):
             return a + b
 
-        self.gather = self.grid.make_gather(body, add)
+        self.gather = self.grid.make_gather(body, add, own_support=own_support)
 
     @ti.kernel
     def _list(self):
@@ -55,11 +55,11 @@ class PairLister:
         return {(int(ids[i]), int(j)) for i in range(self.n) for j in nbr[i, :count[i]]}
 
 
-def brute_force_pairs(x, h, box, ids):
+def brute_force_pairs(x, h, box, ids, own_support=False):
     dx = x[:, None, :] - x[None, :, :]
     dx -= box * np.round(dx / box)
     r = np.sqrt((dx ** 2).sum(axis=2))
-    hij = np.maximum(h[:, None], h[None, :])
+    hij = np.broadcast_to(h[:, None], r.shape) if own_support else np.maximum(h[:, None], h[None, :])
     i, j = np.nonzero(r < hij)
     return {(int(ids[a]), int(ids[b])) for a, b in zip(i, j)}
 
@@ -100,6 +100,21 @@ def test_pairs_match_brute_force(dim, n, box, h_lo, cell_fraction):
         expected = brute_force_pairs(state.x, state.h, state.box, state.ids)
         assert found == expected, (len(found - expected), len(expected - found))
         assert len(expected) > 5 * n  # the test means something: many non-trivial pairs
+
+
+@pytest.mark.parametrize("dim,n,box,h_lo,cell_fraction", [CASES[1], CASES[3]])
+def test_own_support_gather_visits_exactly_the_pairs_within_each_particles_own_support(
+        dim, n, box, h_lo, cell_fraction):
+    """The gathers of terms that vanish outside H_i (make_gather(..., own_support=True)): the
+    brute-force set r_ij < H_i, a strict subset of the r_ij < max(H_i, H_j) set when H varies."""
+    lister = PairLister(n, dim, box, cell_fraction, own_support=True)
+    rng = np.random.default_rng(5 + dim)
+    state = random_state(rng, n, dim, box, h_lo, spread=4.0)
+    found = lister.pairs(state)
+    expected = brute_force_pairs(state.x, state.h, state.box, state.ids, own_support=True)
+    assert found == expected, (len(found - expected), len(expected - found))
+    wider = brute_force_pairs(state.x, state.h, state.box, state.ids)
+    assert expected < wider and len(wider) > 1.3 * len(expected)
 
 
 def test_candidate_ratio_stays_small_in_a_contrast():

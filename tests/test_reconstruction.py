@@ -165,3 +165,27 @@ def test_strong_shocks_keep_the_plain_viscositys_error_with_reconstruction(tmp_p
                                                wall_limit=300.0, step_limit=20_000, out=tmp_path, quiet=True)
     assert plain.finished and reconstructed.finished, reconstructed.result
     assert reconstructed.errors["L1_rho"] < margin * plain.errors["L1_rho"], (reconstructed.errors, plain.errors)
+
+
+def test_slopes_are_exact_for_linear_fields_on_a_disordered_state():
+    """grad v and grad u of the reconstruction (the correction matrices and the slopes, summed in
+    one gather): exact for linear fields with the integral approach, on a jittered lattice
+    where the kernel's own gradient is not, at every particle whose support stays clear of the
+    periodic wrap."""
+    n = 24
+    rng = np.random.default_rng(3)
+    x = cubic_lattice([n, n], 0.0, 1.0) + rng.uniform(-0.2, 0.2, (n * n, 2)) / n
+    A = np.array([[0.3, -0.2], [0.5, 0.1]])
+    g = np.array([0.2, 0.1])
+    m = np.full(len(x), 1.0 / n ** 2)
+    state = ParticleState(x=x, v=x @ A.T, m=m, u=1.5 + x @ g, h=support_radius(m, 1.3, 2), box=np.ones(2))
+    with Simulation(state, SimConfig(formulation="energy", kernel="wendland_c2", eta=1.3, fixed_h=True,
+                                     reconstruct="linear")) as sim:
+        sim.initialise()
+        a = sim.store.arrays(("x", "h", "gradv", "gradu", "corr_ok"))
+    xs = a["x"].reshape(-1, 2)
+    inside = np.all(np.abs(xs - 0.5) < 0.5 - 1.5 * a["h"].max(), axis=1)
+    assert inside.sum() > 100 and np.all(a["corr_ok"][inside] == 1)
+    np.testing.assert_allclose(a["gradv"].reshape(-1, 2, 2)[inside], np.broadcast_to(A, (inside.sum(), 2, 2)),
+                               atol=1e-10)
+    np.testing.assert_allclose(a["gradu"].reshape(-1, 2)[inside], np.broadcast_to(g, (inside.sum(), 2)), atol=1e-10)

@@ -56,6 +56,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
+from tisph.atomic import atomic_write_csv, atomic_write_text
+
 from . import _variants as variants
 
 log = logging.getLogger(__name__)
@@ -412,11 +414,7 @@ def rung_row(rung: Rung) -> dict:
 
 
 def write_csv(path: Path, rows: list) -> None:
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
+    atomic_write_csv(path, CSV_FIELDS, ({k: ("" if v is None else v) for k, v in row.items()} for row in rows))
 
 
 def _fmt(value, spec=".3g") -> str:
@@ -529,7 +527,7 @@ def write_markdown(path: Path, plans: list, rungs: list, formulations: list, set
         if (path.parent / f"{plan.scene}.png").exists():
             lines += ["", f"![{plan.scene}]({plan.scene}.png)"]
         lines.append("")
-    path.write_text("\n".join(lines) + "\n")
+    atomic_write_text(path, "\n".join(lines) + "\n")
     return verdicts
 
 

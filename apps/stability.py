@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import csv
 import logging
 import math
 import sys
@@ -54,6 +53,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from tisph.analysis.riemann import RiemannState, exact_profile
+from tisph.atomic import atomic_write_csv, atomic_write_text
 from tisph.ics.lattice import cubic_lattice
 from tisph.ics.tube import INTERFACE, two_state_tube
 from tisph.state import ParticleState, support_radius
@@ -379,12 +379,9 @@ def _g(value, spec=".2e") -> str:
 
 def write_outputs(out: Path, results: list, quick: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "stability.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
-        writer.writeheader()
-        for r in results:
-            writer.writerow({k: ("" if isinstance(v, float) and not math.isfinite(v) else v)
-                             for k, v in result_row(r).items()})
+    atomic_write_csv(out / "stability.csv", CSV_FIELDS,
+                     ({k: ("" if isinstance(v, float) and not math.isfinite(v) else v)
+                       for k, v in result_row(r).items()} for r in results))
     lines = ["# Stability suite", "", f"Resolutions: {'quick (tiny)' if quick else 'default'}.  Guards: "
              "kick = kick_limit activations (u may fall by at most half a step), floor = u_floor "
              "activations, h = steps whose smoothing lengths did not converge; passes = density "
@@ -407,7 +404,7 @@ def write_outputs(out: Path, results: list, quick: bool) -> None:
                          f"| {_g(r.passes_per_step, '.1f')} | {errors} "
                          f"| {r.wall_seconds:.1f} |")
         lines.append("")
-    (out / "stability.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text(out / "stability.md", "\n".join(lines) + "\n")
 
 
 def run_suite(cases: list, formulations: list, quick: bool, wall_limit: float, step_limit: int,

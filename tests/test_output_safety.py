@@ -13,7 +13,7 @@ import pytest
 from tisph import io
 from tisph.apps import _cli, kh, sod
 from tisph.apps._cli import EXIT_BAD_INPUT, EXIT_OUTPUT, EXIT_UNSTABLE, main
-from tisph.atomic import WriteError
+from tisph.atomic import WriteError, atomic_write_csv
 
 SOD = ["--n", "60", "--t-end", "0.06", "--snapshot-dt", "0.02", "--quiet"]
 # what h5py raises on a full disk (its RuntimeError, text as HDF5 1.14 words it)
@@ -318,3 +318,20 @@ def test_the_api_shares_the_command_lines_checks_and_a_closed_run_says_so(monkey
         with pytest.raises(RuntimeError, match="this sod run is closed"):
             call()
     scene.close()  # twice is harmless
+
+
+def test_a_table_is_written_whole_or_not_at_all(tmp_path):
+    """The tools' CSV tables (report, formulation table, stability suite) go through
+    atomic_write_csv: a row that fails leaves the earlier table as it was, and no stray file."""
+    path = tmp_path / "table.csv"
+    atomic_write_csv(path, ["a", "b"], [{"a": 1, "b": 2.5}, {"a": 3, "b": ""}])
+    assert path.read_text().splitlines() == ["a,b", "1,2.5", "3,"]
+
+    def rows():
+        yield {"a": 9, "b": 9}
+        raise RuntimeError("a figure failed")
+
+    with pytest.raises(RuntimeError, match="a figure failed"):
+        atomic_write_csv(path, ["a", "b"], rows())
+    assert path.read_text().splitlines() == ["a,b", "1,2.5", "3,"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["table.csv"]

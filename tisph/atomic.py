@@ -111,6 +111,18 @@ def atomic_write_text(path: PathLike, text: str, *, encoding: str = "utf-8") -> 
     return target
 
 
+def atomic_write_csv(path: PathLike, fieldnames, rows) -> Path:
+    """Write ``rows`` (dicts keyed by ``fieldnames``) as a CSV table with a header, atomically."""
+    import csv
+    import io
+
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(fieldnames))
+    writer.writeheader()
+    writer.writerows(rows)
+    return atomic_write_text(path, buffer.getvalue())
+
+
 def _json_default(obj: Any) -> Any:
     """Convert numpy scalars/arrays and paths, which the json module does not know."""
     if isinstance(obj, np.generic):

@@ -189,3 +189,36 @@ def test_slopes_are_exact_for_linear_fields_on_a_disordered_state():
     np.testing.assert_allclose(a["gradv"].reshape(-1, 2, 2)[inside], np.broadcast_to(A, (inside.sum(), 2, 2)),
                                atol=1e-10)
     np.testing.assert_allclose(a["gradu"].reshape(-1, 2)[inside], np.broadcast_to(g, (inside.sum(), 2)), atol=1e-10)
+
+
+def test_a_particle_whose_matrix_cannot_be_inverted_takes_the_kernel_gradients_slopes():
+    """One row of particles in a 2D box: no tau_i can be inverted, so every slope is the kernel
+    gradient's sum_j V_j (f_j - f_i) dW/dr(r_ij, H_i) x_ij / r_ij (the brute-force sum here)."""
+    from tisph.kernels import get_kernel
+
+    n = 24
+    x = np.column_stack([(np.arange(n) + 0.5) / n, np.full(n, 0.5)])
+    v = np.column_stack([np.sin(2 * np.pi * x[:, 0]), np.zeros(n)])
+    m = np.full(n, 1.0 / n)
+    state = ParticleState(x=x, v=v, m=m, u=1.0 + 0.1 * np.cos(2 * np.pi * x[:, 0]), h=np.full(n, 0.2),
+                          box=np.ones(2))
+    with Simulation(state, SimConfig(formulation="standard", kernel="wendland_c2", fixed_h=True,
+                                     reconstruct="linear")) as sim:
+        sim.initialise()
+        a = sim.store.arrays(("x", "v", "u", "m", "rho", "h", "gradv", "gradu", "corr_ok"))
+        assert sim.stats.guards["gradient_fallback"] == n
+    xs, vs = a["x"].reshape(-1, 2), a["v"].reshape(-1, 2)
+    assert np.all(a["corr_ok"] == 0)
+    dx = xs[:, None, :] - xs[None, :, :]
+    dx -= np.round(dx)
+    r = np.sqrt((dx ** 2).sum(-1))
+    H = a["h"][:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.where(((r > 0) & (r < H))[..., None],
+                     (get_kernel("wendland_c2", 2).dw_dr_numpy(r, H) / r)[..., None] * dx, 0.0)
+    volume = a["m"] / a["rho"]
+    dv = vs[None, :, :] - vs[:, None, :]
+    expected_v = np.einsum("j,ija,ijb->iab", volume, dv, g).reshape(n, 4)
+    expected_u = np.einsum("j,ij,ijb->ib", volume, a["u"][None, :] - a["u"][:, None], g)
+    np.testing.assert_allclose(a["gradv"].reshape(n, 4), expected_v, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(a["gradu"].reshape(n, 2), expected_u, rtol=1e-10, atol=1e-12)

@@ -8,6 +8,8 @@ flushed to disk (``fsync``) before the rename, so a crash cannot leave a renamed
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import json
 import logging
 import math
@@ -113,9 +115,6 @@ def atomic_write_text(path: PathLike, text: str, *, encoding: str = "utf-8") -> 
 
 def atomic_write_csv(path: PathLike, fieldnames, rows) -> Path:
     """Write ``rows`` (dicts keyed by ``fieldnames``) as a CSV table with a header, atomically."""
-    import csv
-    import io
-
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(fieldnames))
     writer.writeheader()

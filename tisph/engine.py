@@ -246,27 +246,35 @@ class Engine:
 
         @ti.func
         def moment_slope_pair(i, j, dx, r):
-            """One term of tau_i (:func:`moment_pair`) and of the slopes' two sums: the moments
-            V_j (f_j - f_i) x_ji W(r, H_i), which C_i turns into the integral approach's
-            sum_j V_j (f_j - f_i) G_ij once tau_i is summed, and V_j (f_j - f_i) grad_i W(r, H_i),
-            the kernel gradient's, for a particle whose tau_i cannot be inverted; f = v, u.
-            Layout: tau (d*d), the x_ji moments of v (d*d) and u (d), the kernel's of v and u."""
+            """One term of tau_i (:func:`moment_pair`) and of the slopes' two sums as moments
+            V_j (f_j - f_i) x_ji W(r, H_i), f = v, u, which C_i turns into the integral approach's
+            sum_j V_j (f_j - f_i) G_ij once tau_i is summed.  Layout: tau (d*d), then the moments
+            of v (d*d) and of u (d)."""
             s = ti.static(d * d)
-            m = ti.static(d * d + d)
-            out = ti.Vector([0.0] * (d * d + 2 * m))
+            out = ti.Vector([0.0] * (2 * d * d + d))
             if 0.0 < r < st.h[i]:
-                volume = st.m[j] / st.rho[j]
-                w = kernel.w(r, st.h[i]) * volume
-                kg = (kernel.dw_dr(r, st.h[i]) / r * volume) * dx
+                w = kernel.w(r, st.h[i]) * (st.m[j] / st.rho[j])
                 dv = st.vp[j] - st.vp[i]
                 du = st.up[j] - st.up[i]
                 for a in ti.static(range(d)):
                     for b in ti.static(range(d)):
                         out[a * d + b] = w * dx[a] * dx[b]
                         out[s + a * d + b] = -w * dv[a] * dx[b]
-                        out[s + m + a * d + b] = dv[a] * kg[b]
                     out[s + s + a] = -w * du * dx[a]
-                    out[s + m + s + a] = du * kg[a]
+            return out
+
+        @ti.func
+        def kernel_slope_pair(i, j, dx, r):
+            """V_j (v_j - v_i) (x) grad_i W(r, H_i) and V_j (u_j - u_i) grad_i W(r, H_i): the slopes
+            with the kernel's gradient, for a particle whose tau_i cannot be inverted."""
+            out = ti.Vector([0.0] * (d * d + d))
+            if 0.0 < r < st.h[i]:
+                g = (kernel.dw_dr(r, st.h[i]) / r * (st.m[j] / st.rho[j])) * dx
+                dv = st.vp[j] - st.vp[i]
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        out[a * d + b] = dv[a] * g[b]
+                    out[d * d + a] = (st.up[j] - st.up[i]) * g[a]
             return out
 
         @ti.func
@@ -284,6 +292,7 @@ class Engine:
             self._moment_gather = self.grid.make_gather(moment_pair, add, own_support=True)
         if reconstruct:
             self._moment_slope_gather = self.grid.make_gather(moment_slope_pair, add, own_support=True)
+            self._kernel_slope_gather = self.grid.make_gather(kernel_slope_pair, add, own_support=True)
             self._shock_gather = self.grid.make_gather(shock_pair, larger, own_support=True)
         if self.key.h_continuous:
             self._continuity_gather = self.grid.make_gather(continuous_support, larger)
@@ -405,8 +414,8 @@ class Engine:
         """:meth:`correction_pass` and, in the same gather, the slopes of the reconstruction,
         grad v_i and grad u_i = sum_j V_j (f_j - f_i) G_ij with the integral approach's G_ij =
         C_i x_ji W(r_ij, H_i) (exact for linear fields; the kernel's gradient where C_i falls
-        back), summed as the moments of :func:`moment_slope_pair` and multiplied by C_i once it is
-        known; returns the fallbacks.  From grad v_i the shock indicator
+        back, in a second gather for those few particles), summed as the moments of
+        :func:`moment_slope_pair` and multiplied by C_i once it is known; returns the fallbacks.  From grad v_i the shock indicator
 
             s_i = max(0, -div v_i) H_i / c_i * B_i,   B_i = |div v_i|_- / (|div v_i|_- + |curl v_i|)
 
@@ -418,11 +427,10 @@ class Engine:
         st = self.store
         d = ti.static(self.key.dim)
         s0 = ti.static(d * d)
-        m = ti.static(d * d + d)
         fallbacks = 0
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):
-            tot = self._moment_slope_gather(i, ti.Vector([0.0] * (d * d + 2 * m)))
+            tot = self._moment_slope_gather(i, ti.Vector([0.0] * (2 * d * d + d)))
             ok = self._invert(i, tot, max_condition)
             fallbacks += 1 - ok
             gv = ti.Vector([0.0] * (d * d))
@@ -437,10 +445,11 @@ class Engine:
                     for e in ti.static(range(d)):
                         gu[a] += c[a * d + e] * tot[s0 + s0 + e]
             else:
+                kernel_slopes = self._kernel_slope_gather(i, ti.Vector([0.0] * (d * d + d)))
                 for k in ti.static(range(d * d)):
-                    gv[k] = tot[s0 + m + k]
+                    gv[k] = kernel_slopes[k]
                 for k in ti.static(range(d)):
-                    gu[k] = tot[s0 + m + s0 + k]
+                    gu[k] = kernel_slopes[d * d + k]
             st.gradv[i] = gv
             st.gradu[i] = gu
             divergence = 0.0

@@ -531,10 +531,9 @@ class NeighbourGrid:
             acc = init
             xi = store.x[i]
             Hi = store.h[i]
-            home = grid.linear_index(grid.cell_coords(xi))
             R = Hi
             if ti.static(not own_support):
-                R = ti.max(Hi, grid.cell_reach[home])
+                R = ti.max(Hi, grid.cell_reach[grid.linear_index(grid.cell_coords(xi))])
             R2 = R * R
             lo, cnt = grid.search_window(xi, R)
             full0 = cnt[0] == grid.ncell[None][0]

@@ -125,7 +125,7 @@ class _ImageKernels:
             self.weight[j], self.volume[j] = self._value(j, code)
 
     @ti.func
-    def _visit(self, p, c, code, column: ti.template(), exact):
+    def _visit(self, p, c, column: ti.template(), exact):
         """Numerator and denominator contributions of the particles of cell ``c`` at point p;
         with ``exact`` p is already shifted to the cell's periodic image (no minimum image)."""
         grid = self.grid
@@ -151,7 +151,7 @@ class _ImageKernels:
         return num, den
 
     @ti.func
-    def _gather_point(self, p, code):
+    def _gather_point(self, p):
         """(sum weight_j W_j, sum V_j W_j) over the particles whose support covers p."""
         grid = self.grid
         pw = grid.wrap(p)
@@ -182,7 +182,7 @@ class _ImageKernels:
                     if ti.static(self.dim == 2):
                         lim = grid.cell_hmax[c01]
                         if g0 * g0 + g1 * g1 < lim * lim:
-                            n_, d_ = self._visit(q, c01, code, False, exact)
+                            n_, d_ = self._visit(q, c01, False, exact)
                             num += n_
                             den += d_
                     else:
@@ -196,13 +196,13 @@ class _ImageKernels:
                                     qz = q
                                     if exact:
                                         qz[2] -= s2
-                                    n_, d_ = self._visit(qz, c, code, False, exact)
+                                    n_, d_ = self._visit(qz, c, False, exact)
                                     num += n_
                                     den += d_
         return num, den
 
     @ti.func
-    def _gather_column(self, p, code):
+    def _gather_column(self, p):
         """Like _gather_point, integrated along z through the whole box (3D only)."""
         grid = self.grid
         pw = grid.wrap(p)
@@ -230,7 +230,7 @@ class _ImageKernels:
                             c = c01 * nz + e
                             lim = grid.cell_hmax[c]
                             if g0 * g0 + g1 * g1 < lim * lim:
-                                n_, d_ = self._visit(pw, c, code, True, False)
+                                n_, d_ = self._visit(pw, c, True, False)
                                 num += n_
                                 den += d_
         return num, den
@@ -253,7 +253,7 @@ class _ImageKernels:
             p[1] = ti.cast(y0 + (r + 0.5) * dy, self.store.real)
             if ti.static(self.dim == 3):
                 p[2] = ti.cast(z0, self.store.real)
-            num, den = self._gather_point(p, code)
+            num, den = self._gather_point(p)
             out[r, c] = ti.cast(self._finish(num, den, code, normalise), ti.f64)
 
     @ti.kernel
@@ -263,7 +263,7 @@ class _ImageKernels:
             p = ti.Vector([0.0] * self.dim, dt=self.store.real)
             p[0] = ti.cast(x0 + (c + 0.5) * dx, self.store.real)
             p[1] = ti.cast(y0 + (r + 0.5) * dy, self.store.real)
-            num, den = self._gather_column(p, code)
+            num, den = self._gather_column(p)
             out[r, c] = ti.cast(self._finish(num, den, code, normalise), ti.f64)
 
 

@@ -2,6 +2,12 @@
 
 Precision is a single setting: ``ti.init(default_fp=...)`` is set to match, because with
 ``default_fp=f32`` Taichi keeps float literals f32 even inside kernels that use f64 fields.
+
+Taichi's control-flow-graph optimisation (``cfg_optimization``: store-to-load forwarding and
+dead-store elimination over each kernel's CFG, before LLVM's own passes) is off.  It takes about
+a third of a kernel's compile time and, measured on the KH scene's step (n = 32 and 128, 50
+steps, three interleaved runs each), buys no run time, the states being bit for bit the same
+(docs/performance.md).
 """
 from __future__ import annotations
 
@@ -62,7 +68,7 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
         return _active
     kwargs = dict(arch=_ARCHS[arch], default_fp=_PRECISIONS[precision], default_ip=ti.i32,
                   offline_cache=True, offline_cache_file_path=config.cache_dir,
-                  log_level=ti.WARN)
+                  cfg_optimization=False, log_level=ti.WARN)
     if threads is not None and arch == "cpu":
         kwargs["cpu_max_num_threads"] = threads
     with contextlib.redirect_stdout(io.StringIO()) as banner:  # Taichi prints "[Taichi] Starting on arch=..."

@@ -33,13 +33,17 @@ def symmetric_sum_numpy(state, weights, kernel):
 @pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("dim,per_side", [(1, 40), (2, 14), (3, 7)])
 def test_uniform_lattice_sums_are_exact_and_forces_vanish(formulation, dim, per_side):
-    """Every registered formulation: on a uniform lattice with one H the symmetrised and the
-    own-support sums coincide, and the forces vanish."""
+    """Every registered formulation: on a uniform lattice, where every particle solves for the
+    same H, the symmetrised and the own-support sums coincide, and the forces vanish.  (The
+    numerics of :func:`test_momentum_is_conserved_to_round_off`, so the two share engines.)"""
     state = lattice_state(dim, per_side)
-    sim = Simulation(state, SimConfig(formulation=formulation, kernel="cubic", fixed_h=True))
+    sim = Simulation(state, SimConfig(formulation=formulation, kernel="wendland_c2", alpha=1.0,
+                                      balsara=dim > 1))
     sim.initialise()
     d = sim.derived()
-    kernel = get_kernel("cubic", dim)
+    state = sim.state()
+    assert np.ptp(state.h) < 1e-12 * state.h[0]
+    kernel = get_kernel("wendland_c2", dim)
     rho_ref = symmetric_sum_numpy(state, state.m, kernel)
     np.testing.assert_allclose(d["rho"], rho_ref, rtol=1e-12)
     if "q" in sim.store.extra_fields:

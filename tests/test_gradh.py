@@ -83,11 +83,12 @@ def gradh_field(sim):
 @pytest.mark.parametrize("dim,per_side", [(1, 40), (2, 14), (3, 7)])
 def test_uniform_lattice_sums_match_brute_force_and_forces_vanish(formulation, dim, per_side):
     state = lattice_state(dim, per_side)
-    sim = Simulation(state, SimConfig(formulation=formulation, kernel="cubic", alpha=0.0, h_tol=1e-10))
+    # the kernel of test_disordered_forces_match_brute_force, whose engines these runs share
+    sim = Simulation(state, SimConfig(formulation=formulation, kernel="wendland_c2", alpha=0.0, h_tol=1e-10))
     sim.initialise()
     solved = sim.state()
     d = sim.derived()
-    ref = gradh_reference(formulation, solved, sim.config.gamma, get_kernel("cubic", dim))
+    ref = gradh_reference(formulation, solved, sim.config.gamma, get_kernel("wendland_c2", dim))
     np.testing.assert_allclose(d["rho"], ref["rho"], rtol=1e-12)
     np.testing.assert_allclose(gradh_field(sim), ref["gradh"], rtol=1e-10, atol=1e-14)
     if formulation == "energy":

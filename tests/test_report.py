@@ -46,7 +46,7 @@ def test_the_verdict_names_every_error_lowest_first_and_marks_a_quick_ladder():
     assert report.verdict_sentence(empty, plan, "step", quick=True).startswith("No formulation has two rungs")
 
 
-def test_quick_report_has_a_row_per_scene_formulation_and_rung_and_its_time_grows_with_n(tmp_path, capsys):
+def test_quick_report_has_a_row_per_scene_formulation_and_rung_and_its_work_grows_with_n(tmp_path, capsys):
     scenes = [p.scene for p in report.available_plans()]
     formulations = ["standard", "energy"]
     code = report.main(["--quick", "--out", str(tmp_path), "--formulations", ",".join(formulations)])

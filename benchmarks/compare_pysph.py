@@ -1,7 +1,7 @@
 """tisph beside PySPH on the same problems at matched particle count, in one script run.
 
     python benchmarks/compare_pysph.py [--pysph-python PATH]    (or PYSPH_PYTHON=PATH)
-        [--parts sod,kh,khtime] [--repeats 3] [--quick] [--csv out.csv] [--json out.json]
+        [--parts sod,kh,khtime[,khladder]] [--repeats 3] [--quick] [--csv out.csv] [--json out.json]
         [--tisph-set [sod:|kh:]KEY=VALUE] [--sod-tuned KEY=VALUE,...]
 
 PySPH (PyPI ``pysph``, installed in its own virtualenv; see benchmarks/README.md) runs its own
@@ -26,6 +26,10 @@ Errors, computed the same way for both codes (tisph's definitions):
 * KH (McNally et al. 2012, t = 1.5): the mode amplitude M (``tisph.analysis.kh_amplitude``,
   V_i = m_i / rho_i) and |M / 0.148 - 1|.  PySPH: n x n square lattice, unequal masses;
   tisph: the equal-mass row lattice of ``tisph.ics.kh`` at the nearest particle count.
+
+``khladder`` (not in the default parts): PySPH's KH example alone to t = 1.5 at each n of
+``--kh-ladder`` with ``--openmp`` threads, its whole process's wall time and M: PySPH's row of
+the time-to-accuracy table in docs/performance.md (tisph's rows come from ``tisph report``).
 
 Timing: microseconds per particle-step of the time-stepping loop only, from the second step on
 (the first step compiles tisph's drift kernel and, in PySPH, iterates the initial smoothing
@@ -245,8 +249,11 @@ def main(argv=None) -> int:
                         help="Python of the environment with pysph installed (default: $PYSPH_PYTHON)")
     parser.add_argument("--parts", default="sod,kh,khtime",
                         help="comma list: sod (Sod to t=0.15, errors and timing), kh (KH to t=1.5 at "
-                             "~4k particles, M and timing), khtime (KH timing at ~16k particles) "
+                             "~4k particles, M and timing), khtime (KH timing at ~16k particles), "
+                             "khladder (PySPH's KH to t=1.5 at each --kh-ladder n: wall time and M) "
                              "(default: %(default)s)")
+    parser.add_argument("--kh-ladder", default="32,64,128",
+                        help="PySPH KH lattice n of the khladder part, comma list (default %(default)s)")
     parser.add_argument("--repeats", type=int, default=3, help="timing repeats for sod and khtime (default 3)")
     parser.add_argument("--kh-n", type=int, default=64, help="PySPH KH lattice n (n^2 particles; default 64)")
     parser.add_argument("--khtime-n", type=int, default=128, help="PySPH KH n of the timing runs (default 128)")
@@ -278,6 +285,10 @@ def main(argv=None) -> int:
               "or set PYSPH_PYTHON (benchmarks/README.md)", file=sys.stderr)
         return 2
     parts = {p.strip() for p in args.parts.split(",") if p.strip()}
+    unknown = sorted(parts - {"sod", "kh", "khtime", "khladder"})
+    if unknown:
+        print(f"error: unknown --parts {','.join(unknown)} (choose from sod, kh, khtime, khladder)", file=sys.stderr)
+        return 2
     repeats = args.repeats
     khtime_steps = args.khtime_steps
     if args.quick:
@@ -327,6 +338,14 @@ def main(argv=None) -> int:
                     r = run_tisph("kh", form, tn, KH_T, threads=threads)
                     rows.append(dict(r, part="kh", rep=0))
                     log(f"  M = {r['M']:.4g}, {r['us_per_particle_step']:.2f} us/particle-step")
+        if "khladder" in parts:
+            for n in [int(k) for k in args.kh_ladder.split(",") if k.strip()]:
+                for scheme, _ in pairs:
+                    log(f"khladder: PySPH {scheme} {n}^2 to t={KH_T}, {args.openmp} thread(s) ...")
+                    r = run_pysph(args.pysph_python, "kh", scheme, n, KH_T, work,
+                                  openmp_threads=args.openmp if args.openmp > 1 else 0)
+                    rows.append(dict(r, part="khladder", rep=0))
+                    log(f"  M = {r['M']:.4g}, {r['process_wall_s']:.1f} s")
         if "khtime" in parts:
             tn = kh_match(args.khtime_n ** 2)
             for rep in range(repeats):
@@ -411,6 +430,12 @@ def report(rows, pairs) -> None:
                     med = line(f"tisph {form}", t, m(t[0]))
                     print(f"    ratio tisph ({threads} thr) / PySPH (serial) us/particle-step: wall {med / base:.3f}, "
                           f"cpu {cpu_ratio(t, p):.3f}")
+    if any(r.get("part") == "khladder" for r in rows):
+        print("KH ladder, PySPH alone to t = 1.5 (wall: the whole process, set-up and code generation included):")
+        for r in (r for r in rows if r.get("part") == "khladder"):
+            print(f"  PySPH {r['scheme']:<5} n={r['n_arg']:>4d} N={r['N']:>6d} steps={r['steps']:>5d} "
+                  f"thr={r['threads']} wall {r['process_wall_s']:7.1f} s  M(t={r['t']:.3f}) {r['M']:.4f} "
+                  f"M/0.148-1 {r['M'] / 0.148 - 1:+.3f}")
     if any(r.get("part") == "khtime" for r in rows):
         print("KH timing only (fixed number of steps):")
         for scheme, form in pairs:

@@ -261,8 +261,8 @@ def main(argv=None) -> int:
     parser.add_argument("--sod-n", type=int, default=1280, help="Sod left-state count (default 1280)")
     parser.add_argument("--schemes", default="psph,tsph", help="PySPH schemes (default: %(default)s)")
     parser.add_argument("--openmp", type=int, default=2,
-                        help="also time PySPH with OpenMP and tisph with this many threads in khtime "
-                             "(0: serial only; default 2)")
+                        help="also time PySPH with OpenMP and tisph with this many threads in khtime; "
+                             "PySPH's threads in khladder (0: serial only; default 2)")
     parser.add_argument("--quick", action="store_true", help="one repeat, sod and a short KH timing only")
     parser.add_argument("--csv", default=None)
     parser.add_argument("--json", default=None)

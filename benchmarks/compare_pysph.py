@@ -60,6 +60,7 @@ MARK = "TISPH_RESULT "
 PAIRS = (("psph", "energy"), ("tsph", "standard"))
 SOD_T = 0.15
 KH_T = 1.5
+PARTS = ("sod", "kh", "khtime", "khladder")  # what --parts may name
 
 
 # ---------------------------------------------------------------------------------------------
@@ -285,9 +286,16 @@ def main(argv=None) -> int:
               "or set PYSPH_PYTHON (benchmarks/README.md)", file=sys.stderr)
         return 2
     parts = {p.strip() for p in args.parts.split(",") if p.strip()}
-    unknown = sorted(parts - {"sod", "kh", "khtime", "khladder"})
+    unknown = sorted(parts - set(PARTS))
     if unknown:
-        print(f"error: unknown --parts {','.join(unknown)} (choose from sod, kh, khtime, khladder)", file=sys.stderr)
+        print(f"error: unknown --parts {','.join(unknown)} (choose from {', '.join(PARTS)})", file=sys.stderr)
+        return 2
+    try:
+        ladder = [int(k) for k in args.kh_ladder.split(",") if k.strip()]
+    except ValueError:
+        ladder = []
+    if "khladder" in parts and (not ladder or min(ladder) < 1):
+        print(f"error: --kh-ladder needs positive integers, got {args.kh_ladder!r}", file=sys.stderr)
         return 2
     repeats = args.repeats
     khtime_steps = args.khtime_steps
@@ -339,9 +347,9 @@ def main(argv=None) -> int:
                     rows.append(dict(r, part="kh", rep=0))
                     log(f"  M = {r['M']:.4g}, {r['us_per_particle_step']:.2f} us/particle-step")
         if "khladder" in parts:
-            for n in [int(k) for k in args.kh_ladder.split(",") if k.strip()]:
+            for n in ladder:
                 for scheme, _ in pairs:
-                    log(f"khladder: PySPH {scheme} {n}^2 to t={KH_T}, {args.openmp} thread(s) ...")
+                    log(f"khladder: PySPH {scheme} {n}^2 to t={KH_T}, {max(args.openmp, 1)} thread(s) ...")
                     r = run_pysph(args.pysph_python, "kh", scheme, n, KH_T, work,
                                   openmp_threads=args.openmp if args.openmp > 1 else 0)
                     rows.append(dict(r, part="khladder", rep=0))

@@ -8,25 +8,23 @@ from __future__ import annotations
 import importlib
 import sys
 
-from tisph import __version__
+from tisph._version import __version__
+from tisph.scenes import SCENES, scene_declaration
 
-#: The scenes, in the order ``tisph --help`` lists them (each module declares its SCENE).
-SCENES = ("kh", "blob", "square", "contact", "sod")
-#: The tools (each module has ``main(argv)``).
+#: The tools, in the order ``tisph --help`` lists them: each a module tisph.tools.<name> with ``main(argv)``.
 TOOLS = ("render", "report", "stability", "formulation_table", "results_page", "reference")
 
 
 def _summary(name: str) -> str:
-    module = importlib.import_module(f"tisph.apps.{name}")
-    scene = getattr(module, "SCENE", None)
-    if scene is not None:
-        return scene.description.split(".  ")[0].rstrip(".")  # its first sentence
+    if name in SCENES:
+        return scene_declaration(name).description.split(".  ")[0].rstrip(".")  # its first sentence
+    module = importlib.import_module(f"tisph.tools.{name}")
     first = " ".join((module.__doc__ or "").strip().split("\n\n")[0].split())
     return first.split(": ``")[0].rstrip(".:")
 
 
 def usage() -> str:
-    width = max(len(n) for n in SCENES + TOOLS)
+    width = max(len(n) for n in (*SCENES, *TOOLS))
     lines = ["usage: tisph <scene or tool> [options]     (tisph <name> --help for its options)", "",
              "scenes:"]
     lines += [f"  {name:<{width}}  {_summary(name)}" for name in SCENES]
@@ -48,16 +46,15 @@ def main(argv=None) -> int:
         print(f"tisph {__version__}")
         return 0
     name = argv[0].replace("-", "_")
-    if name not in SCENES + TOOLS:
+    if name not in (*SCENES, *TOOLS):
         print(f"error: unknown scene or tool {argv[0]!r} (choose from "
-              f"{', '.join(SCENES + tuple(t.replace('_', '-') for t in TOOLS))})", file=sys.stderr)
+              f"{', '.join((*SCENES, *(t.replace('_', '-') for t in TOOLS)))})", file=sys.stderr)
         return 2
-    module = importlib.import_module(f"tisph.apps.{name}")
     if name in SCENES:
         from ._cli import main as scene_main
 
-        return scene_main(module.SCENE, argv[1:], prog=f"tisph {name}")
-    return module.main(argv[1:])
+        return scene_main(scene_declaration(name), argv[1:], prog=f"tisph {name}")
+    return importlib.import_module(f"tisph.tools.{name}").main(argv[1:])
 
 
 if __name__ == "__main__":

@@ -1,17 +1,13 @@
 """Interactive mode of the scene runner (``--gui``): a live window to watch, pause and steer a run.
 
 The window is Taichi's X11 GUI (``ti.GUI``).  It shows the same SPH-interpolated images as the
-offscreen frames (:class:`tisph.render.Renderer`, coloured by :mod:`tisph.colour`): one panel per
+offscreen frames (:mod:`tisph.apps._gui_picture`): one panel per
 formulation (``--compare`` shows standard and energy SPH side by side, stepped together), a
 colour bar, and per panel t, step and dt, plus the field, the colour scale and the throughput in
 particle-steps per second.  A 3D run shows the slice through the middle of the box in z.
 
-Keys (:data:`KEYS`)::
-
-    space   pause / resume            n      one step while paused
-    f       next field (density, pressure, u, |v|)
-    l       log / linear colour scale s      write a snapshot now
-    r       start / stop recording    q, Esc quit (the run ends as "stopped by user")
+Keys: :data:`tisph.apps._display.KEYS` (space pauses, n steps, f and l change the field and
+scale, s writes a snapshot, r records, q quits).
 
 The window is an observer of the run's :class:`tisph.run.Runner`, which keeps its output
 schedule (outputs, periodic snapshots, the final snapshot); after every step the window polls
@@ -28,37 +24,20 @@ DIR/<scene>_gui.mp4 (at ``run.fps``) when the window closes.
 """
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import logging
 import math
-import os
-import sys
 import time
-from typing import Optional
 
 import numpy as np
 
 from tisph.run import Observer, StopRun
 
-from ._errors import BadInput
+from tisph.errors import BadInput
+
+from ._display import _HeldDisplay
+from ._gui_picture import WindowPicture
 
 log = logging.getLogger(__name__)
-
-#: The fields ``f`` cycles through (renderer names) and how they are labelled.
-FIELDS = ("density", "pressure", "u", "speed")
-FIELD_LABELS = {"density": "density", "pressure": "pressure", "u": "u", "speed": "|v|"}
-
-#: Keys and what they do (also in --help and the README).
-KEYS = (
-    ("space", "pause / resume"),
-    ("n", "one step while paused"),
-    ("f", "next field: density, pressure, u, |v|"),
-    ("l", "log / linear colour scale"),
-    ("s", "write a snapshot now"),
-    ("r", "start / stop recording frames (DIR/gui_frames, DIR/<scene>_gui.mp4)"),
-    ("q, Esc", "quit: summary.json and the final snapshot are written, status \"stopped by user\""),
-)
 
 STOPPED_BY_USER = "stopped by user"
 
@@ -67,17 +46,6 @@ MAX_FPS = 30.0
 IDLE_HZ = 30.0
 #: Largest share of the wall time spent drawing while the run steps.
 DRAW_SHARE = 0.5
-#: Percentiles of an image that set (and widen) the colour limits.
-LIMIT_PERCENTILES = (0.5, 99.5)
-#: Smallest vmin / vmax of a log scale.
-LOG_RANGE = 1e-6
-
-
-def gui_help() -> str:
-    """The --gui help text: what it does and the keys."""
-    keys = "; ".join(f"{k}: {what}" for k, what in KEYS)
-    return ("open a live window (X11) showing the rendered field while the run steps. Keys: " + keys +
-            ". The window closes when the run ends (see --hold)")
 
 
 class StoppedByUser(StopRun):
@@ -85,107 +53,6 @@ class StoppedByUser(StopRun):
 
     def __init__(self):
         super().__init__(STOPPED_BY_USER)
-
-
-class _HeldDisplay:
-    """The display connection of :func:`display_problem`, kept open until the window exists.
-
-    An X server with no other client (a bare Xvfb, ``xvfb-run``) resets when its last client
-    disconnects and refuses connections while it does; closing the probe would let ti.GUI's own
-    XOpenDisplay land in that gap (measured: 19 of 300 open/close cycles fail on Xvfb).
-    """
-
-    xlib = None
-    handle = None
-
-    @classmethod
-    def release(cls) -> None:
-        if cls.handle:
-            cls.xlib.XCloseDisplay(cls.handle)
-        cls.xlib = cls.handle = None
-
-
-def libx11():
-    """libX11 through ctypes with XOpenDisplay / XCloseDisplay typed, or None where it is missing."""
-    path = ctypes.util.find_library("X11")
-    if path is None:
-        return None
-    try:
-        xlib = ctypes.CDLL(path)
-    except OSError:
-        return None
-    xlib.XOpenDisplay.restype = ctypes.c_void_p
-    xlib.XOpenDisplay.argtypes = [ctypes.c_char_p]
-    xlib.XCloseDisplay.argtypes = [ctypes.c_void_p]
-    return xlib
-
-
-def display_problem() -> Optional[str]:
-    """Why no X11 window can be opened here, or None when one can (or we cannot tell).
-
-    On Linux ti.GUI needs an X server: DISPLAY must be set and the server must accept a
-    connection (checked with libX11's XOpenDisplay, the library Taichi's GUI itself uses).
-    A successful connection stays open until :meth:`_HeldDisplay.release` (see there).
-    """
-    if not sys.platform.startswith("linux"):
-        return None
-    name = os.environ.get("DISPLAY", "")
-    if not name:
-        return "DISPLAY is not set"
-    xlib = libx11()
-    if xlib is None:
-        return None
-    handle = xlib.XOpenDisplay(name.encode())
-    if not handle:
-        return f"cannot connect to the X display {name!r}"
-    _HeldDisplay.release()
-    _HeldDisplay.xlib, _HeldDisplay.handle = xlib, handle
-    return None
-
-
-def check_gui(scene, params, args) -> None:
-    """Validate --gui / --hold before anything is written; raises BadInput (exit status 2)."""
-    gui = getattr(args, "gui", False)
-    if getattr(args, "hold", False) and not gui:
-        raise BadInput("--hold keeps the --gui window open; it needs --gui")
-    if not gui:
-        return
-    dim = scene.dim(params)
-    if dim < 2:
-        raise BadInput(f"--gui shows 2D and 3D scenes; {scene.name} is {dim}D")
-    problem = display_problem()
-    if problem:
-        raise BadInput(f"--gui needs a display, but {problem} "
-                            "(run without --gui to write frames offscreen)")
-
-
-class ColourLimits:
-    """Colour limits that start at an image's percentiles and afterwards only widen."""
-
-    def __init__(self):
-        self.limits = None
-
-    def reset(self) -> None:
-        self.limits = None
-
-    def update(self, images, log_scale: bool) -> tuple:
-        values = np.concatenate([im[np.isfinite(im)].ravel() for im in images])
-        if log_scale:
-            values = values[values > 0.0]
-        if values.size == 0:
-            lo, hi = (LOG_RANGE, 1.0) if log_scale else (0.0, 1.0)
-        else:
-            lo, hi = (float(v) for v in np.percentile(values, LIMIT_PERCENTILES))
-        if self.limits is not None:
-            lo, hi = min(lo, self.limits[0]), max(hi, self.limits[1])
-        if log_scale:
-            hi = max(hi, np.finfo(np.float64).tiny / LOG_RANGE)
-            lo = min(max(lo, hi * LOG_RANGE), hi * (1.0 - 1e-9))
-        if not hi > lo:
-            pad = 1e-6 * max(abs(hi), 1.0)
-            lo, hi = lo - pad, hi + pad
-        self.limits = (lo, hi)
-        return self.limits
 
 
 class LiveView(Observer):
@@ -201,13 +68,8 @@ class LiveView(Observer):
         self._single = False  # the step just taken was one requested with n while paused
         self._mark = None  # wall clock at the end of the last hook: what follows is stepping
         self.quiet = bool(getattr(args, "quiet", False))
-        self.resolution = int(ctx.params["run.resolution"])
         name = ctx.scene.name
-        self.cmap = ctx.params.get(f"{name}.cmap", "viridis")
-        start = ctx.params.get(f"{name}.field", "density")
-        self.field = start if start in FIELDS else "density"
-        self.log_scale = False
-        self.limits = ColourLimits()
+        self.picture = WindowPicture(ctx)
         self.paused = False
         self.ended = False  # the run has ended; the window is held open
         self.step_requests = 0
@@ -215,13 +77,11 @@ class LiveView(Observer):
         self.record_frames = None
         self.gui = None
         self.size = None  # (width, height) of the window
-        self.renderers = {}
         self.last_frame = None
         self.title = f"tisph {name} [{', '.join(r.formulation for r in ctx.runs)}]"
         # timing
         self.frames = 0
         self.draw_seconds = 0.0
-        self.render_seconds = 0.0
         self.last_draw_cost = 0.0
         self.last_draw_end = -math.inf
         self.running_since = None  # wall clock of the first step, for the frame rate
@@ -248,12 +108,8 @@ class LiveView(Observer):
     def _open(self) -> None:
         import taichi as ti
 
-        from tisph.render import Renderer
-
-        for run in self.ctx.runs:
-            self.renderers[run.formulation] = Renderer(run.sim)
         frame = self._frame()
-        self.render_seconds = 0.0  # the first image includes the kernel compilation
+        self.picture.render_seconds = 0.0  # the first image includes the kernel compilation
         self.size = (frame.shape[1], frame.shape[0])
         try:
             self.gui = ti.GUI(self.title, res=self.size, background_color=0x000000)
@@ -264,60 +120,16 @@ class LiveView(Observer):
         self._present(frame)
 
     def _frame(self) -> np.ndarray:
-        """The window's picture (height, width, 3) uint8, top row first."""
-        from tisph.colour import annotate, colourbar, colourise, side_by_side
-
         t0 = time.perf_counter()
-        images = []
-        for run in self.ctx.runs:
-            renderer = self.renderers[run.formulation]
-            images.append(renderer.render(self.field, self.resolution))
-            self.render_seconds += renderer.last_seconds
-        vmin, vmax = self.limits.update(images, self.log_scale)
-        panels = []
-        for run, image in zip(self.ctx.runs, images):
-            rgb = colourise(image, vmin, vmax, cmap=self.cmap, log=self.log_scale)
-            lines = [f"t = {run.sim.time:.4f}", f"step {run.sim.stats.steps}",
-                     f"dt = {self.last_dt[run.formulation]:.3e}", f"{run.formulation} SPH"]
-            if run.sim.dim == 3:
-                lines.append(f"slice z = {0.5 * run.sim.box[2]:.3g}")
-            panels.append(annotate(rgb, lines))
-        label = FIELD_LABELS[self.field] + (" (log)" if self.log_scale else "")
-        panels.append(colourbar(panels[0].shape[0], vmin, vmax, cmap=self.cmap, log=self.log_scale,
-                                label=label))
-        frame = side_by_side(panels, gap=4)
-        status = [f"{label}   {self.rate:.3g} particle-steps/s",
-                  "  ".join(text for on, text in ((self.paused, "PAUSED (space resumes, n steps)"),
-                                                  (self.ended, "FINISHED (q closes the window)"),
-                                                  (self.recording, "REC")) if on)]
-        frame = np.concatenate([frame, self._status_strip(frame.shape[1], frame.shape[0], status)])
+        status = "  ".join(text for on, text in ((self.paused, "PAUSED (space resumes, n steps)"),
+                                                 (self.ended, "FINISHED (q closes the window)"),
+                                                 (self.recording, "REC")) if on)
+        frame = self.picture.compose(self.last_dt, self.rate, status)
         self.last_draw_cost = time.perf_counter() - t0
         return frame
 
-    @staticmethod
-    def _status_strip(width: int, panel_height: int, lines) -> np.ndarray:
-        """A black band of two text lines (the status) to put under the panels."""
-        from tisph.colour import annotate, annotation_box, default_font_size
-
-        size = default_font_size(panel_height)
-        probe = ["Ag", "Ag"]
-        height = annotation_box((10 * panel_height, width, 3), probe, "top-left", size)[3] + 2
-        strip = np.zeros((height, width, 3), dtype=np.uint8)
-        shown = [line for line in lines if line]
-        return annotate(strip, shown, "top-left", font_size=size) if shown else strip
-
-    def _fit(self, frame: np.ndarray) -> np.ndarray:
-        """Pad (black) or crop the frame to the window size (the colour bar's width can change)."""
-        width, height = self.size
-        if frame.shape[1] == width and frame.shape[0] == height:
-            return frame
-        out = np.zeros((height, width, 3), dtype=np.uint8)
-        h, w = min(height, frame.shape[0]), min(width, frame.shape[1])
-        out[:h, :w] = frame[:h, :w]
-        return out
-
     def _present(self, frame: np.ndarray) -> None:
-        frame = self._fit(frame)
+        frame = self.picture.fit(frame, self.size)
         self.last_frame = frame
         self._show(frame)
         if self.recording:
@@ -343,8 +155,8 @@ class LiveView(Observer):
         timing = {
             "frames": self.frames,
             "seconds_per_frame": self.draw_seconds / max(self.frames, 1),
-            "render_seconds_per_frame": self.render_seconds / max(self.frames, 1),
-            "resolution": self.resolution,
+            "render_seconds_per_frame": self.picture.render_seconds / max(self.frames, 1),
+            "resolution": self.picture.resolution,
             "frames_per_second": self.running_frames / self.running_seconds if self.running_seconds > 0 else None,
             "step_seconds": self.live_step_seconds / max(self.live_steps, 1),
         }
@@ -373,14 +185,12 @@ class LiveView(Observer):
                 if self.paused:
                     self.step_requests += 1
             elif key == "f":
-                self.field = FIELDS[(FIELDS.index(self.field) + 1) % len(FIELDS)]
-                self.limits.reset()
-                self.say(f"field {self.field}")
+                self.picture.next_field()
+                self.say(f"field {self.picture.field}")
                 redraw = True
             elif key == "l":
-                self.log_scale = not self.log_scale
-                self.limits.reset()
-                self.say(f"colour scale {'log' if self.log_scale else 'linear'}")
+                self.picture.toggle_log_scale()
+                self.say(f"colour scale {'log' if self.picture.log_scale else 'linear'}")
                 redraw = True
             elif key == "s":
                 self._snapshot()
@@ -402,7 +212,7 @@ class LiveView(Observer):
             self.say(f"snapshot {path} at {self._where()}")
 
     def _toggle_recording(self) -> None:
-        from tisph.video import FrameSequence
+        from tisph.output.video import FrameSequence
 
         self.recording = not self.recording
         if self.recording and self.record_frames is None:
@@ -479,7 +289,7 @@ class LiveView(Observer):
         self.recording = False
         if frames is None or len(frames) == 0:
             return
-        from tisph.video import encode_mp4
+        from tisph.output.video import encode_mp4
 
         path = self.ctx.out / f"{self.ctx.scene.name}_gui.mp4"
         try:

@@ -1,4 +1,4 @@
-"""``--export-swift DIR`` and ``--analyse DIR`` of every scene (tisph.swift; docs/swift.md)."""
+"""``--export-swift DIR`` and ``--analyse DIR`` of every scene (tisph.output.swift; docs/swift.md)."""
 from __future__ import annotations
 
 import logging
@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from ._errors import BadInput
+from tisph.errors import BadInput
 
 log = logging.getLogger(__name__)
 
@@ -14,27 +14,17 @@ log = logging.getLogger(__name__)
 ANALYSED = "swift"
 
 
-def _start_state(scene, params):
-    """(state, config) of the scene's one formulation at t = 0, as a run would start."""
-    from ._runs import sim_config
-
-    formulation = params["sph.formulation"]
-    config = sim_config(scene, params, formulation)
-    state = scene.build(params)
-    if scene.prepare:
-        state = scene.prepare(state, params, config)
-    return state, config
-
-
 def export_scene(scene, params, directory: str, quiet: bool = False) -> int:
     """Write the scene's t = 0 state and numerics for SWIFT into ``directory``; exit status."""
-    from tisph import backend, swift
+    from tisph import backend
+    from tisph.output import swift
+    from tisph.scenes.runs import start_state
 
     if params["run.compare"]:
         raise BadInput("--export-swift exports one formulation (SWIFT runs one scheme); leave out --compare")
     backend.init(precision=params["run.precision"], threads=params["run.threads"] or None)
     try:
-        state, config = _start_state(scene, params)
+        state, config = start_state(scene, params)
         written = swift.export(directory, name=scene.name, state=state, config=config, t_end=params["run.t_end"],
                                output_dt=params["run.output_dt"],
                                snapshot_dt=params["run.snapshot_dt"] if params["run.snapshots"] else 0.0)
@@ -52,16 +42,17 @@ def export_scene(scene, params, directory: str, quiet: bool = False) -> int:
 def analyse_scene(scene, params, args) -> int:
     """The scene's diagnostics, errors, CSVs and plots of a directory of SWIFT files; exit status.
 
-    Every file is read back (:func:`tisph.swift.read_state`) and its density and pressure
+    Every file is read back (:func:`tisph.output.swift.read_state`) and its density and pressure
     evaluated with the scene's formulation and kernel, so the figures are those tisph's own
     estimators give for SWIFT's particles."""
-    from tisph import backend, swift
-    from tisph.atomic import atomic_write_text
+    from tisph import backend
+    from tisph.output import swift
+    from tisph.output.atomic import atomic_write_text
     from tisph.run import Run
-    from tisph.simulation import Simulation
+    from tisph.numerics.simulation import Simulation
 
-    from ._runs import RunContext, sim_config, write_summary
-    from ._outputs import SceneOutputs
+    from tisph.scenes.runs import RunContext, sim_config, write_summary
+    from tisph.scenes.outputs import SceneOutputs
 
     wall0 = time.perf_counter()
     try:
@@ -127,7 +118,7 @@ def _check_scene_geometry(scene, params, state, path) -> None:
     another scene would otherwise be scored against this one's reference)."""
     import numpy as np
 
-    from ._size import PROBE_N, _with_n
+    from tisph.scenes.size import PROBE_N, _with_n
 
     probe = scene.build(_with_n(params, min(params["run.n"], PROBE_N)))
     dim = scene.dim(params)

@@ -1,15 +1,15 @@
 """The cost table behind every run's time estimate: each scene at its defaults, each formulation.
 
-    python benchmarks/bench_costs.py [--scenes kh,blob,square,contact,sod] [--out apps/costs.json] [--merge]
+    python benchmarks/bench_costs.py [--scenes kh,blob,square,contact,sod] [--out tisph/scenes/costs.json] [--merge]
 
-For every scene and every formulation of ``tisph.formulations.COMPARE`` it runs
+For every scene and every formulation of ``tisph.numerics.formulations.COMPARE`` it runs
 ``python -m tisph.apps.<scene> --formulation F`` at the scene's defaults twice as a
 subprocess: once with a fresh Taichi offline cache (``TISPH_CACHE_DIR``, kernels compile) and
 once more on the same cache (they load).  From the runs' own ``summary.json`` it records
 
 * ``particles`` and ``steps`` of each formulation, and the scene's ``n``, ``t_end``,
   ``resolution`` and ``output_dt``: what was run;
-* ``us_per_particle_step``: the warm run's stepping time less ``apps/_size.STEP_OVERHEAD_S`` per
+* ``us_per_particle_step``: the warm run's stepping time less ``tisph.scenes.size.STEP_OVERHEAD_S`` per
   step, per particle and step;
 * ``frames`` and ``seconds_per_image``: what the frames cost (2D scenes);
 * ``fixed_seconds``: the warm run's wall time less stepping and frames (initial state, the
@@ -18,7 +18,7 @@ once more on the same cache (they load).  From the runs' own ``summary.json`` it
 * ``wall_seconds_warm`` / ``wall_seconds_cold``: the two runs' own wall times.
 
 and writes them with the machine's load average and core count to the table
-(``apps/costs.json``, which ``apps/_size.estimate`` reads).  Run it on an idle machine: the
+(``tisph/scenes/costs.json``, which ``tisph.scenes.size.estimate`` reads).  Run it on an idle machine: the
 table is what ``--dry-run`` and every run's opening line quote.  A full run takes about 15
 minutes on 2 cores.
 """
@@ -35,9 +35,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from apps._size import STEP_OVERHEAD_S  # noqa: E402  (the model the table feeds)
-from apps.__main__ import SCENES  # noqa: E402
-from tisph.formulations import COMPARE  # noqa: E402
+from tisph.scenes.size import STEP_OVERHEAD_S  # noqa: E402  (the model the table feeds)
+from tisph.scenes import SCENES  # noqa: E402
+from tisph.numerics.formulations import COMPARE  # noqa: E402
 
 
 def run_scene(scene: str, formulation: str, out: Path, cache: Path) -> dict:
@@ -71,9 +71,9 @@ def entry(cold: dict, warm: dict) -> dict:
 
 def scene_defaults(scene: str) -> dict:
     """The run.* defaults of ``scene`` that the estimate scales from."""
-    import importlib
+    from tisph.scenes import scene_declaration
 
-    params = importlib.import_module(f"tisph.apps.{scene}").SCENE.parameters()
+    params = scene_declaration(scene).parameters()
     return {"n": params["run.n"], "t_end": params["run.t_end"], "resolution": params["run.resolution"],
             "output_dt": params["run.output_dt"]}
 

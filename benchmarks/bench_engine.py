@@ -8,7 +8,7 @@ can change between them (Taichi is initialised once per process).  Scenes:
 ``kh2d``
     The 2D Kelvin-Helmholtz initial state of McNally, Lyra & Passy 2012
     (:func:`tisph.ics.kh.kh_initial_state`) with the numerics of the KH scene
-    (``tisph.apps.kh`` defaults: energy formulation, Wendland C4, eta 2.0, i.e. pi (2 eta)^2 = 50
+    (``tisph.scenes.kh`` defaults: energy formulation, Wendland C4, eta 2.0, i.e. pi (2 eta)^2 = 50
     neighbours inside the own support, Monaghan viscosity with the Morris & Monaghan switch,
     alpha_i in [0.1, 0.8], and the Balsara switch).  ``--set kh2d:eta=1.74 --set
     kh2d:alpha_switch=false`` gives the earlier KH numerics (38 neighbours, constant alpha 0.8).
@@ -51,7 +51,7 @@ REPO = Path(__file__).resolve().parents[1]
 MARK = "BENCH_RESULT "
 PHASES = ("neighbours", "density", "force", "integrate")
 
-# used only when tisph.apps.kh cannot be imported; the KH app's own defaults win otherwise
+# used only when tisph.scenes.kh cannot be imported; the KH app's own defaults win otherwise
 KH_SETTINGS = dict(formulation="energy", kernel="wendland_c4", eta=2.0, balsara=True, alpha=0.8,
                    alpha_switch=True, alpha_min=0.1)
 BOX_SETTINGS = dict(formulation="energy", kernel="cubic", eta=1.2, balsara=True, alpha=1.0)
@@ -112,12 +112,12 @@ def kh_count(n: int) -> float:
 
 
 def kh_scene_config(formulation=None):
-    """(params, SimConfig) of the KH scene app (tisph.apps.kh defaults); fallback KH_SETTINGS."""
-    from tisph.simulation import SimConfig
+    """(params, SimConfig) of the KH scene app (tisph.scenes.kh defaults); fallback KH_SETTINGS."""
+    from tisph.numerics.simulation import SimConfig
 
     try:
-        from tisph.apps._cli import sim_config
-        from tisph.apps.kh import SCENE
+        from tisph.scenes.runs import sim_config
+        from tisph.scenes.kh import SCENE
     except ImportError:
         settings = dict(KH_SETTINGS, formulation=formulation or KH_SETTINGS["formulation"])
         return None, SimConfig(**settings)
@@ -128,7 +128,7 @@ def kh_scene_config(formulation=None):
 def build_state(scene: str, target: int, formulation=None, seed: int = 1):
     """(initial state, SimConfig, lattice size) of a benchmark scene at about ``target`` particles."""
     import numpy as np
-    from tisph.simulation import SimConfig
+    from tisph.numerics.simulation import SimConfig
 
     if scene == "kh2d":
         from tisph.ics.kh import kh_initial_state
@@ -137,13 +137,13 @@ def build_state(scene: str, target: int, formulation=None, seed: int = 1):
         params, config = kh_scene_config(formulation)
         if params is None:
             return kh_initial_state(n, eta=config.eta), config, n
-        from tisph.apps.kh import SCENE
+        from tisph.scenes.kh import SCENE
 
         params.set("run.n", n)
         return SCENE.build(params), config, n
     if scene == "box3d":
         from tisph.ics.lattice import cubic_lattice
-        from tisph.state import ParticleState, support_radius
+        from tisph.numerics.state import ParticleState, support_radius
 
         settings = dict(BOX_SETTINGS, formulation=formulation or BOX_SETTINGS["formulation"])
         k = max(4, int(round(target ** (1.0 / 3.0))))
@@ -181,10 +181,10 @@ def engine_fingerprint() -> dict:
 
 
 def fields_bytes(obj) -> int:
-    """Bytes of every Taichi field held as an attribute of ``obj`` (tisph.particles.field_bytes)."""
+    """Bytes of every Taichi field held as an attribute of ``obj`` (tisph.numerics.particles.field_bytes)."""
     from taichi.lang.field import Field
 
-    from tisph.particles import field_bytes
+    from tisph.numerics.particles import field_bytes
 
     values = []
     for name, value in vars(obj).items():
@@ -214,7 +214,7 @@ def run_worker(cfg: dict) -> dict:
     t_start = time.perf_counter()
     import taichi as ti  # noqa: F401
     from tisph import backend
-    from tisph.simulation import Simulation
+    from tisph.numerics.simulation import Simulation
     t_import = time.perf_counter()
     backend.init(arch=cfg["arch"], precision=cfg["precision"], threads=cfg["threads"] or None)
     t_init = time.perf_counter()
@@ -374,7 +374,7 @@ def startup_times(rounds: int, log) -> list:
     # import-only floor: the interpreter plus taichi and tisph imports
     for r in range(rounds):
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "import taichi, tisph.simulation"], capture_output=True,
+        subprocess.run([sys.executable, "-c", "import taichi, tisph.numerics.simulation"], capture_output=True,
                        cwd=str(REPO))
         rows.append({"scene": "sod-start", "label": "import", "round": r,
                      "wall_s": time.perf_counter() - t0})
@@ -546,7 +546,7 @@ def main(argv=None) -> int:
             walls = [s["wall_s"] for s in starts if s["label"] == kind]
             q = quantiles(walls)
             print(f"  {kind:<6} median {q['med']:.2f}  min {q['min']:.2f}  max {q['max']:.2f}  ({len(walls)} runs)"
-                  + ("   [python -c 'import taichi, tisph.simulation']" if kind == "import" else ""))
+                  + ("   [python -c 'import taichi, tisph.numerics.simulation']" if kind == "import" else ""))
     print(f"\ntotal benchmark wall time {time.perf_counter() - t_all:.0f} s")
     print(f"engine measured: git {fingerprint['git_head']}, uncommitted changes in tisph/: "
           f"{fingerprint['engine_dirty']}, sources sha1 {fingerprint['engine_sha1']}")

@@ -30,9 +30,10 @@ def main() -> None:
     args = parser.parse_args()
 
     from tisph import backend
-    from tisph.apps import _cli, kh
-    from tisph.formulations import COMPARE
-    from tisph.simulation import Simulation
+    from tisph.scenes.runs import sim_config
+    from tisph.scenes import kh
+    from tisph.numerics.formulations import COMPARE
+    from tisph.numerics.simulation import Simulation
 
     backend.init()
     params = kh.SCENE.parameters()
@@ -43,7 +44,7 @@ def main() -> None:
         for gradient, reconstruct in COMBINATIONS:
             params.set("sph.gradient", gradient)
             params.set("sph.reconstruct", reconstruct)
-            sim = Simulation(state.copy(), _cli.sim_config(kh.SCENE, params, formulation))
+            sim = Simulation(state.copy(), sim_config(kh.SCENE, params, formulation))
             for _ in range(5):
                 sim.step()
             sims[(formulation, gradient, reconstruct)] = sim

@@ -75,13 +75,14 @@ def triad_bandwidth(repeats: int) -> float:
 
 def profile(n: int, formulation: str, repeats: int, bandwidth: float) -> dict:
     """The median seconds of each pass at resolution ``n`` (module docstring)."""
-    from tisph.apps import _cli, kh
-    from tisph.simulation import Simulation
+    from tisph.scenes.runs import sim_config
+    from tisph.scenes import kh
+    from tisph.numerics.simulation import Simulation
 
     params = kh.SCENE.parameters()
     params.set("run.n", n)
     state = kh.SCENE.build(params)
-    sim = Simulation(state, _cli.sim_config(kh.SCENE, params, formulation))
+    sim = Simulation(state, sim_config(kh.SCENE, params, formulation))
     for _ in range(5):
         sim.step()
     engine, config = sim.engine, sim.config

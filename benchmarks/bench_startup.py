@@ -8,9 +8,9 @@ Measured, each as the median of ``--repeats`` runs (quartiles beside it):
   subprocess with a fresh Taichi offline cache (TISPH_CACHE_DIR) and with the same cache again
   (the README's smallest run; the project's goal is 2.5 s warm on 2 cores);
 * ``first_run_s`` / ``second_run_s``: in one process, construction, initialisation and 10 steps
-  of a 2D KH state, then the same again on the engine the first run left (tisph.engine), with
+  of a 2D KH state, then the same again on the engine the first run left (tisph.numerics.engine), with
   the number of engines each built;
-* ``report_quick_s``: one ``python -m tisph.apps.report --quick`` (warm cache), the whole tiny
+* ``report_quick_s``: one ``python -m tisph.tools.report --quick`` (warm cache), the whole tiny
   work-precision ladder (goal: 2 minutes on 2 cores).
 
 Every figure depends on the machine's load: quote medians measured in one run, and the load
@@ -58,12 +58,13 @@ WORKER = "--worker"
 
 
 def second_run_worker() -> dict:
-    from tisph import backend, engine as engines
+    from tisph import backend
+    from tisph.numerics import engine as engines
 
     backend.init()
-    from tisph.apps import kh
-    from tisph.apps._cli import sim_config
-    from tisph.simulation import Simulation
+    from tisph.scenes import kh
+    from tisph.scenes.runs import sim_config
+    from tisph.numerics.simulation import Simulation
 
     params = kh.SCENE.parameters()
     params.set("run.n", 48)
@@ -95,7 +96,7 @@ def second_run(repeats: int) -> dict:
 
 def report_quick() -> dict:
     with tempfile.TemporaryDirectory() as work:
-        cmd = [sys.executable, "-m", "tisph.apps.report", "--quick", "--quiet", "--out", work]
+        cmd = [sys.executable, "-m", "tisph.tools.report", "--quick", "--quiet", "--out", work]
         _timed(cmd, dict(os.environ))  # fills the offline cache
         return {"report_quick_s": _timed(cmd, dict(os.environ))}
 

@@ -6,7 +6,7 @@
 
 PySPH (PyPI ``pysph``, installed in its own virtualenv; see benchmarks/README.md) runs its own
 gas-dynamics examples through ``benchmarks/pysph_run.py``; tisph runs the same problem through
-its scene modules (``tisph.apps.sod``, ``tisph.apps.kh``) in a worker process of this script.
+its scene modules (``tisph.scenes.sod``, ``tisph.scenes.kh``) in a worker process of this script.
 Every run is a separate subprocess; the PySPH and tisph runs of one comparison alternate, so
 that both see the same machine load.  The schemes are paired by formulation:
 PySPH ``psph`` (pressure-energy, Hopkins 2013) with tisph ``energy``, PySPH ``tsph``
@@ -16,7 +16,7 @@ Errors, computed the same way for both codes (tisph's definitions):
 
 * Sod (gamma 1.4, t = 0.15): L1 of rho, P, v against the exact Riemann solution, weighted by
   particle volume m/rho, over the window [0.5, 1.5] of tisph's periodic tube [0, 2) (interface
-  at x = 1), i.e. ``tisph.apps.sod.l1_errors``.  PySPH's tube is [-0.5, 0.5] with the interface
+  at x = 1), i.e. ``tisph.scenes.sod.l1_errors``.  PySPH's tube is [-0.5, 0.5] with the interface
   at 0 and mirror walls; its particles are shifted by +1, so the window is its whole tube.
   ``--n 1280`` in PySPH (``--nl``) gives 1280 + 160 = 1440 particles in a tube of length 1;
   tisph's ``--n 1280`` gives 1440 particles in its tube of length 2 (two interfaces), i.e.
@@ -71,13 +71,13 @@ def tisph_worker(cfg: dict) -> dict:
     from tisph import backend
 
     backend.init(threads=cfg["threads"] or None)
-    from tisph.apps._cli import sim_config
-    from tisph.simulation import Simulation
+    from tisph.scenes.runs import sim_config
+    from tisph.numerics.simulation import Simulation
 
     if cfg["problem"] == "sod":
-        from tisph.apps import sod as scene_mod
+        from tisph.scenes import sod as scene_mod
     else:
-        from tisph.apps import kh as scene_mod
+        from tisph.scenes import kh as scene_mod
     scene = scene_mod.SCENE
     params = scene.parameters()
     params.set("run.n", int(cfg["n"]))
@@ -117,7 +117,7 @@ def tisph_worker(cfg: dict) -> dict:
            "kernel": sim.config.kernel, "eta": sim.config.eta,
            "alpha_switch": sim.config.alpha_switch, "tisph_set": " ".join(cfg.get("set", []))}
     if cfg["problem"] == "sod":
-        from tisph.apps._tube import particle_fields
+        from tisph.scenes.tube import particle_fields
 
         x, fields = particle_fields(sim)
         exact = scene_mod.reference(params)(x, sim.time)
@@ -152,7 +152,7 @@ def pysph_errors(problem: str, final_npz: Path) -> dict:
     data = np.load(final_npz)
     t = float(data["t"])
     if problem == "sod":
-        from tisph.apps import sod
+        from tisph.scenes import sod
         from tisph.ics.tube import INTERFACE
 
         params = sod.SCENE.parameters()

@@ -6,7 +6,7 @@ their mode amplitudes M(1.5) and a density image of the energy form (kh_script.p
 import sys
 
 import tisph
-from tisph.colour import colourise
+from tisph.output.colour import colourise
 
 
 def main(n: int = 32, image_path: str = "kh_script.png") -> dict:

@@ -14,7 +14,7 @@ from tisph import backend  # noqa: E402
 backend.init(arch="cpu", precision="f64")
 
 
-#: Test files whose runs build the same engines (tisph.engine): one pytest-xdist worker runs them
+#: Test files whose runs build the same engines (tisph.numerics.engine): one pytest-xdist worker runs them
 #: all, so each engine compiles once (``--dist loadgroup``; every other file is its own group).
 SHARED_ENGINES = {
     **{name: "lattice-engines" for name in ("test_engine.py", "test_gradh.py", "test_every_formulation.py",

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import tisph
-from tisph.apps import _cli, kh, sod
+from tisph.apps import _cli
+from tisph.scenes import kh, sod
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -1,4 +1,4 @@
-"""The blob scene (tisph.apps.blob): initial state through the engine, the diagnostic, the CLI."""
+"""The blob scene (tisph.scenes.blob): initial state through the engine, the diagnostic, the CLI."""
 from __future__ import annotations
 
 import csv
@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tisph.apps import blob
-from tisph.apps._cli import EXIT_BAD_INPUT, main, parse, sim_config
+from tisph.scenes import blob
+from tisph.apps._errors import EXIT_BAD_INPUT
+from tisph.apps._cli import main, parse
+from tisph.scenes.runs import sim_config
 from tisph.ics.blob import PHASE_CLOUD, ball_volume, blob_initial_state
-from tisph.simulation import Simulation
-from tisph.video import read_video_info
+from tisph.numerics.simulation import Simulation
+from tisph.output.video import read_video_info
 
 GAMMA = 5.0 / 3.0
 TAU_KH = 1.6 * 2 * 0.1 * math.sqrt(10.0) / (2.7 * math.sqrt(GAMMA))  # Agertz et al. 2007

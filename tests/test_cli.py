@@ -9,10 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from tisph.apps.__main__ import SCENES
+from tisph.scenes import SCENES
 
-from tisph.apps import contact, sod
-from tisph.apps._cli import EXIT_BAD_INPUT, EXIT_UNSTABLE, main, parse
+from tisph.scenes import contact, scene_declaration, sod
+from tisph.apps._errors import EXIT_BAD_INPUT, EXIT_UNSTABLE
+from tisph.apps._cli import main, parse
 
 
 def run_main(scene, argv, capsys):
@@ -118,15 +119,13 @@ def test_help_lists_every_option_and_parameter_with_defaults(capsys):
     assert "sph.formulation = energy\n" in text  # plain values, not Python reprs
 
 
-#: A small resolution per registered scene (tisph.apps.__main__.SCENES) for the runs below.
+#: A small resolution per registered scene (tisph.scenes.SCENES) for the runs below.
 SMALL_N = {"sod": 32, "contact": 16, "square": 8, "kh": 8, "blob": 10}
 
 
 @pytest.mark.parametrize("scene_name", SCENES)
 def test_every_parameter_of_every_scene_has_a_meaning(scene_name):
-    import importlib
-
-    params = importlib.import_module(f"tisph.apps.{scene_name}").SCENE.parameters()
+    params = scene_declaration(scene_name).parameters()
     missing = [key for key in params if not params.describe(key)]
     assert missing == []
 
@@ -134,10 +133,9 @@ def test_every_parameter_of_every_scene_has_a_meaning(scene_name):
 @pytest.mark.parametrize("scene_name", SCENES)
 def test_no_frames_writes_no_picture_in_any_scene(scene_name, tmp_path):
     """``--no-frames`` skips every picture a scene draws (frames, video, plots) and nothing else."""
-    import importlib
 
     n = SMALL_N[scene_name]
-    scene = importlib.import_module(f"tisph.apps.{scene_name}").SCENE
+    scene = scene_declaration(scene_name)
     code = main(scene, ["--n", str(n), "--max-steps", "2", "--no-frames", "--quiet", "--out", str(tmp_path)])
     assert code == 0
     written = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_file())
@@ -149,10 +147,9 @@ def test_no_frames_writes_no_picture_in_any_scene(scene_name, tmp_path):
 
 @pytest.mark.parametrize("scene_name, n", [("sod", 400), ("contact", 200), ("square", 40), ("kh", 48), ("blob", 24)])
 def test_dry_run_sizes_the_run_and_writes_nothing(scene_name, n, tmp_path, capsys):
-    import importlib
     import re
 
-    scene = importlib.import_module(f"tisph.apps.{scene_name}").SCENE
+    scene = scene_declaration(scene_name)
     out = tmp_path / "run"
     assert main(scene, ["--n", str(n), "--dry-run", "--out", str(out)]) == 0
     assert not out.exists()
@@ -168,15 +165,14 @@ def test_dry_run_sizes_the_run_and_writes_nothing(scene_name, n, tmp_path, capsy
 
 @pytest.mark.parametrize("scene_name", SCENES)
 def test_each_scene_estimate_is_the_cost_its_benchmark_measured(scene_name):
-    """apps/costs.json (benchmarks/bench_costs.py) holds every scene's default runs; at the scene's
+    """tisph/scenes/costs.json (benchmarks/bench_costs.py) holds every scene's default runs; at the scene's
     defaults the estimate gives back their particle counts and wall times, and it scales the
     steps with n."""
-    import importlib
 
-    from tisph.apps import _size
-    from tisph.formulations import COMPARE
+    from tisph.scenes import size as _size
+    from tisph.numerics.formulations import COMPARE
 
-    scene = importlib.import_module(f"tisph.apps.{scene_name}").SCENE
+    scene = scene_declaration(scene_name)
     params = scene.parameters()
     warm = cold = 0.0
     for formulation in COMPARE:
@@ -203,7 +199,7 @@ def test_each_scene_estimate_is_the_cost_its_benchmark_measured(scene_name):
 
 
 def test_a_run_too_large_for_the_memory_is_refused_before_it_generates_anything(tmp_path, capsys, monkeypatch):
-    from tisph.apps import _size, kh
+    from tisph.scenes import size as _size, kh
 
     built = []
     build = kh.SCENE.build
@@ -225,13 +221,14 @@ def test_a_wall_clock_limit_stops_the_run_at_a_step_boundary_with_a_final_snapsh
     import time as real_time
     from types import SimpleNamespace
 
-    from tisph.apps import _cli, kh
+    from tisph.apps import _execute
+    from tisph.scenes import kh
     from tisph.run import runner as runner_module
 
     readings = iter(1000.0 + 0.05 * k for k in range(1, 10**9))
     fake = SimpleNamespace(**{name: getattr(real_time, name) for name in dir(real_time) if not name.startswith("_")})
     fake.perf_counter = lambda: next(readings)
-    monkeypatch.setattr(_cli, "time", fake)
+    monkeypatch.setattr(_execute, "time", fake)
     monkeypatch.setattr(runner_module, "time", fake)
     argv = ["--n", "48", "--t-end", "2", "--no-frames", "--quiet", "--max-wall", "1", "--out", str(tmp_path)]
     assert main(kh.SCENE, argv) == 0
@@ -240,7 +237,7 @@ def test_a_wall_clock_limit_stops_the_run_at_a_step_boundary_with_a_final_snapsh
     assert 0.0 < summary["t_end"] < 2.0 and 1 <= summary["steps"] < 20  # 20 readings of 0.05 s
     snapshots = sorted((tmp_path / "snapshots").glob("snapshot_*.hdf5"))
     assert snapshots, "no final snapshot"
-    from tisph import io
+    from tisph.output import io
 
     assert io.load(snapshots[-1]).state.time == summary["t_end"]
 
@@ -273,7 +270,7 @@ def test_progress_eta_leaves_out_the_first_step_and_reports_the_last_dt(monkeypa
 
 
 def test_a_run_repeats_from_its_own_config_file_bit_for_bit_and_the_file_says_where_values_came_from(tmp_path):
-    from tisph.apps import blob
+    from tisph.scenes import blob
 
     first, second = tmp_path / "first", tmp_path / "second"
     argv = ["--n", "12", "--set", "sph.eta=1.3", "--set", "blob.t_end_tau=0.2", "--no-frames", "--quiet"]
@@ -341,7 +338,7 @@ def test_declared_ranges_are_enforced_and_shown_in_the_help(setting, message, tm
 def test_every_scene_keeps_the_declared_ranges_of_what_it_overrides(scene_name, setting, message, tmp_path, capsys):
     import importlib
 
-    scene = importlib.import_module(f"tisph.apps.{scene_name}")
+    scene = importlib.import_module(f"tisph.scenes.{scene_name}")
     code, _, stderr = run_main(scene, ["--set", setting, "--out", str(tmp_path / "never")], capsys)
     assert code == EXIT_BAD_INPUT and stderr.strip() == f"error: {message}"
     assert not (tmp_path / "never").exists()
@@ -349,9 +346,7 @@ def test_every_scene_keeps_the_declared_ranges_of_what_it_overrides(scene_name, 
 
 @pytest.mark.parametrize("scene_name", SCENES)
 def test_every_numeric_parameter_declares_its_range(scene_name):
-    import importlib
-
-    params = importlib.import_module(f"tisph.apps.{scene_name}").SCENE.parameters()
+    params = scene_declaration(scene_name).parameters()
     missing = [key for key, declared in params._declared.items() if declared.numeric and not declared.has_range]
     assert missing == []
 
@@ -376,12 +371,12 @@ def test_help_version_and_errors_print_nothing_but_their_own_text(tmp_path):
 
 
 def test_every_sph_parameter_defaults_to_the_library_default():
-    """The command line's sph.* defaults (apps/_cli.py) and SimConfig's field defaults are one fact
+    """The command line's sph.* defaults (tisph/scenes/base.py) and SimConfig's field defaults are one fact
     written twice: the library runs the same numerics without the app layer."""
     import dataclasses
 
-    from tisph.apps._cli import SPH_PARAMETERS
-    from tisph.simulation import SimConfig
+    from tisph.scenes.base import SPH_PARAMETERS
+    from tisph.numerics.simulation import SimConfig
 
     library = {f.name: f.default for f in dataclasses.fields(SimConfig)}
     for key, param in SPH_PARAMETERS.items():
@@ -398,9 +393,9 @@ def test_every_sph_parameter_defaults_to_the_library_default():
     (["--set", "sph.alpha_switch=true", "--set", "sph.alpha_min=0.2"], None),
 ])
 def test_a_dependent_parameter_set_where_it_has_no_effect_is_logged(argv, warned, caplog):
-    with caplog.at_level(logging.WARNING, logger="tisph.apps._cli"):
+    with caplog.at_level(logging.WARNING, logger="tisph.scenes.base"):
         params, _ = parse(sod.SCENE, argv + ["--out", "never"])
-    messages = [r.getMessage() for r in caplog.records if r.name == "tisph.apps._cli"]
+    messages = [r.getMessage() for r in caplog.records if r.name == "tisph.scenes.base"]
     assert messages == ([warned] if warned else [])
 
 
@@ -410,18 +405,18 @@ def test_a_config_file_of_a_run_replays_without_warnings(tmp_path, caplog):
     params, _ = parse(sod.SCENE, ["--out", "never"])
     config = tmp_path / "config.toml"
     config.write_text(params.to_toml())
-    with caplog.at_level(logging.WARNING, logger="tisph.apps._cli"):
+    with caplog.at_level(logging.WARNING, logger="tisph.scenes.base"):
         replayed, _ = parse(sod.SCENE, ["--config", str(config), "--out", "never"])
         assert dict(replayed) == dict(params)
-        assert not [r for r in caplog.records if r.name == "tisph.apps._cli"]
+        assert not [r for r in caplog.records if r.name == "tisph.scenes.base"]
         config.write_text(params.to_toml().replace("alpha_min = 0.1", "alpha_min = 0.3"))
         parse(sod.SCENE, ["--config", str(config), "--out", "never"])
-    messages = [r.getMessage() for r in caplog.records if r.name == "tisph.apps._cli"]
+    messages = [r.getMessage() for r in caplog.records if r.name == "tisph.scenes.base"]
     assert messages == ["sph.alpha_min = 0.3 has no effect without sph.alpha_switch = true"]
 
 
 def test_a_relaxed_start_says_so_on_the_terminal_unless_quiet(tmp_path, capsys):
-    from tisph.apps import contact
+    from tisph.scenes import contact
 
     argv = ["--n", "40", "--max-steps", "1", "--no-frames", "--set", "contact.start=relaxed",
             "--set", "contact.relax_cycles=2"]

@@ -5,15 +5,15 @@ import sys
 from pathlib import Path
 
 from tisph.apps import __main__ as console
-from tisph.apps import _cli, sod
+from tisph.apps import _cli
+from tisph.scenes import scene_declaration, sod
 
 
 def test_help_lists_every_scene_from_its_declaration(capsys):
     assert console.main(["--help"]) == 0
     out = capsys.readouterr().out
     for name in console.SCENES:
-        module = __import__(f"tisph.apps.{name}", fromlist=["SCENE"])
-        assert f"  {name} " in out and module.SCENE.description.split(".  ")[0].rstrip(".") in out
+        assert f"  {name} " in out and scene_declaration(name).description.split(".  ")[0].rstrip(".") in out
     assert "formulation-table" in out and "stability" in out
 
 
@@ -66,9 +66,9 @@ def test_log_lines_go_to_stderr_as_it_is_when_they_are_written(monkeypatch):
 
     handler = stderr_handler()
     before, during = io.StringIO(), io.StringIO()
-    record = logging.LogRecord("tisph.simulation", logging.WARNING, __file__, 1, "energy: guard fired", None, None)
+    record = logging.LogRecord("tisph.numerics.simulation", logging.WARNING, __file__, 1, "energy: guard fired", None, None)
     monkeypatch.setattr(sys, "stderr", before)
     handler.emit(record)
     monkeypatch.setattr(sys, "stderr", during)
     handler.emit(record)
-    assert before.getvalue() == during.getvalue() == "WARNING tisph.simulation: energy: guard fired\n"
+    assert before.getvalue() == during.getvalue() == "WARNING tisph.numerics.simulation: energy: guard fired\n"

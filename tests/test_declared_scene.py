@@ -1,16 +1,23 @@
 """A scene is a declaration: initial state, defaults, one diagnostic and frames, and the shared
-machinery does the rest (CSV, plot, summary series, frames, video, the --no-frames gate)."""
+machinery does the rest (CSV, plot, summary series, frames, video, the --no-frames gate).
+
+This module is such a scene's one file (a scene module of tisph/scenes/ looks the same), and the
+``registered`` fixture is its one registry line in tisph.scenes.SCENES: then ``tisph wave``, its
+``--help`` and ``tisph.scene("wave")`` work with nothing else added."""
 import csv
 import json
 
 import numpy as np
 import pytest
 
-from tisph.apps._cli import Scene, main
-from tisph.apps._outputs import Diagnostic, Frames
+import tisph
+from tisph.apps import __main__ as console
 from tisph.ics.lattice import cubic_lattice
+from tisph.numerics.state import ParticleState, support_radius
 from tisph.params import Param
-from tisph.state import ParticleState, support_radius
+from tisph.scenes import SCENES
+from tisph.scenes.base import Scene
+from tisph.scenes.outputs import Diagnostic, Frames
 
 
 def _build(params):
@@ -40,8 +47,16 @@ WAVE = Scene(
 )
 
 
-def test_a_declared_scene_writes_its_series_plot_frames_and_video(tmp_path):
-    assert main(WAVE, ["--compare", "--quiet", "--out", str(tmp_path)]) == 0
+SCENE = WAVE
+
+
+@pytest.fixture
+def registered(monkeypatch):
+    monkeypatch.setitem(SCENES, "wave", __name__)  # the registry line: "wave": "tisph.scenes.wave"
+
+
+def test_a_declared_scene_writes_its_series_plot_frames_and_video(tmp_path, registered):
+    assert console.main(["wave", "--compare", "--quiet", "--out", str(tmp_path)]) == 0
     with open(tmp_path / "rms_vy.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["t", "standard", "energy"]
@@ -58,7 +73,28 @@ def test_a_declared_scene_writes_its_series_plot_frames_and_video(tmp_path):
     assert summary["render"]["frames"] == len(rows)
 
 
-def test_no_frames_keeps_the_numbers_and_draws_nothing(tmp_path):
-    assert main(WAVE, ["--quiet", "--no-frames", "--out", str(tmp_path)]) == 0
+def test_no_frames_keeps_the_numbers_and_draws_nothing(tmp_path, registered):
+    assert console.main(["wave", "--quiet", "--no-frames", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "rms_vy.csv").exists()
     assert not [p for p in tmp_path.rglob("*") if p.suffix in (".png", ".mp4")]
+
+
+def test_the_registry_line_gives_the_help_listing_and_the_python_api(registered, capsys):
+    assert console.main(["--help"]) == 0
+    assert "  wave " in capsys.readouterr().out and "A sound wave in a periodic box" in WAVE.description
+    with pytest.raises(SystemExit) as stop:
+        console.main(["wave", "--help"])
+    assert stop.value.code == 0 and "wave.amplitude = 0.01" in capsys.readouterr().out
+    with tisph.scene("wave", t_end=0.05) as run:
+        run.advance(0.05)
+        assert run.time == pytest.approx(0.05, abs=1e-12)
+        vy = run.fields()["v"][:, 1]
+        assert abs(np.sqrt(np.mean(vy ** 2)) - 0.01 / np.sqrt(2)) < 1e-3
+
+
+def test_an_unregistered_scene_is_refused_in_one_line(capsys):
+    assert "wave" not in SCENES
+    assert console.main(["wave"]) == 2
+    assert capsys.readouterr().err.startswith("error: unknown scene or tool 'wave'")
+    with pytest.raises(ValueError, match="unknown scene 'wave'"):
+        tisph.scene("wave")

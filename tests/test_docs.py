@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from tisph.apps import _cli, contact, kh, sod
+from tisph.apps import _cli
+from tisph.scenes import contact, kh, sod
 
 ROOT = Path(__file__).resolve().parent.parent
 LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from tisph.formulations import FORMULATIONS
+from tisph.numerics.formulations import FORMULATIONS
 from tisph.ics.lattice import cubic_lattice
-from tisph.integrator import InstabilityError
-from tisph.kernels import get_kernel
-from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState, support_radius
+from tisph.numerics.integrator import InstabilityError
+from tisph.numerics.kernels import get_kernel
+from tisph.numerics.simulation import SimConfig, Simulation
+from tisph.numerics.state import ParticleState, support_radius
 
 
 def lattice_state(dim, per_side, eta=1.2, u=1.5, box=1.0):
@@ -131,8 +131,8 @@ def test_bad_config_values_are_rejected():
 
 def test_u_floor_guard_holds_u_at_the_floor():
     """The floor guard must set u to the floor (not only count), and count both guards."""
-    from tisph.integrator import Leapfrog
-    from tisph.particles import ParticleStore
+    from tisph.numerics.integrator import Leapfrog
+    from tisph.numerics.particles import ParticleStore
 
     store = ParticleStore(4, 1)
     store.resize(4, (1.0,))
@@ -147,7 +147,7 @@ def test_u_floor_guard_holds_u_at_the_floor():
 
 
 def test_bytes_per_particle_counts_the_optional_fields():
-    from tisph.particles import ParticleStore
+    from tisph.numerics.particles import ParticleStore
 
     size = 8 if ParticleStore(2, 2).real == ti.f64 else 4
     plain = ParticleStore(12, 2).bytes_per_particle()

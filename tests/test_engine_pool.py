@@ -1,4 +1,4 @@
-"""Compiled engines are shared between the runs of a process (tisph.engine) and nothing else is.
+"""Compiled engines are shared between the runs of a process (tisph.numerics.engine) and nothing else is.
 
 Run as a script (``python tests/test_engine_pool.py SCENE OUT.npz``) this module computes one
 scene's reference result in a process of its own.
@@ -18,7 +18,7 @@ STEPS = 25
 def _scene(name: str):
     """(state, config) of a small 1D scene; both use the same engine key (gamma is a run-time value)."""
     from tisph.ics.tube import two_state_tube
-    from tisph.simulation import SimConfig
+    from tisph.numerics.simulation import SimConfig
 
     if name == "sod":
         state = two_state_tube(96, rho_left=1.0, p_left=1.0, v_left=0.0, rho_right=0.125, p_right=0.1,
@@ -49,7 +49,7 @@ def _reference(name: str, tmp_path: Path) -> dict:
 @pytest.fixture
 def empty_pool(ti_backend, monkeypatch):
     """An engine pool of this test alone (engines that earlier tests left free are out of reach)."""
-    from tisph import engine as engines
+    from tisph.numerics import engine as engines
 
     monkeypatch.setattr(engines, "_engines", {})
     return engines
@@ -61,7 +61,7 @@ def _assert_same_bits(result: dict, reference: dict, label: str) -> None:
 
 
 def test_alternating_scenes_and_a_reused_engine_match_separate_processes_bit_for_bit(empty_pool, tmp_path):
-    from tisph.simulation import Simulation
+    from tisph.numerics.simulation import Simulation
 
     references = {name: _reference(name, tmp_path) for name in ("sod", "contact")}
     sims = {name: Simulation(*_scene(name)) for name in ("sod", "contact")}
@@ -87,7 +87,7 @@ def test_alternating_scenes_and_a_reused_engine_match_separate_processes_bit_for
 def test_a_second_run_of_a_scene_compiles_nothing(empty_pool, monkeypatch):
     from taichi.lang import kernel_impl
 
-    from tisph.simulation import Simulation
+    from tisph.numerics.simulation import Simulation
 
     compiled = []
     materialize = kernel_impl.Kernel.materialize
@@ -113,7 +113,7 @@ def test_a_second_run_of_a_scene_compiles_nothing(empty_pool, monkeypatch):
 
 
 def test_a_closed_simulation_gives_its_engine_back_and_cannot_step(empty_pool):
-    from tisph.simulation import Simulation
+    from tisph.numerics.simulation import Simulation
 
     state, config = _scene("contact")
     sim = Simulation(state, config)
@@ -130,7 +130,7 @@ if __name__ == "__main__":
     from tisph import backend
 
     backend.init(arch="cpu", precision="f64")
-    from tisph.simulation import Simulation
+    from tisph.numerics.simulation import Simulation
 
     scene, path = sys.argv[1], sys.argv[2]
     sim = Simulation(*_scene(scene))
@@ -140,8 +140,8 @@ if __name__ == "__main__":
 
 
 def test_the_conductivity_signal_is_part_of_the_engine_key_only_where_the_term_is_on():
-    from tisph.engine import EngineKey
-    from tisph.simulation import SimConfig
+    from tisph.numerics.engine import EngineKey
+    from tisph.numerics.simulation import SimConfig
 
     def key(**config):
         return EngineKey.of(SimConfig(**config), dim=2, n=1000)

@@ -3,9 +3,9 @@ of its saved fields, a restart from it continues bit for bit, and the snapshot d
 import numpy as np
 import pytest
 
-from tisph import checkpoint, io
-from tisph.formulations import FORMULATIONS, formulation_class
-from tisph.simulation import SimConfig, Simulation
+from tisph.output import checkpoint, io
+from tisph.numerics.formulations import FORMULATIONS, formulation_class
+from tisph.numerics.simulation import SimConfig, Simulation
 
 from test_engine import disordered_state
 

@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from tisph.apps import _variants as variants
-from tisph.apps import formulation_table as table
+from tisph.tools import variants
+from tisph.tools import formulation_table as table
 
 pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
 

@@ -4,14 +4,14 @@ import math
 import numpy as np
 import pytest
 
-from tisph.formulations import FORMULATIONS
+from tisph.numerics.formulations import FORMULATIONS
 
-from tisph.apps import contact
-from tisph.apps._cli import sim_config
+from tisph.scenes import contact
+from tisph.scenes.runs import sim_config
 from tisph.ics.lattice import cubic_lattice
-from tisph.kernels import get_kernel
-from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState, support_radius
+from tisph.numerics.kernels import get_kernel
+from tisph.numerics.simulation import SimConfig, Simulation
+from tisph.numerics.state import ParticleState, support_radius
 
 GRADH = [name for name, cls in FORMULATIONS.items() if cls.uses_gradh]
 
@@ -218,7 +218,7 @@ def test_at_constant_h_the_grad_h_forces_equal_the_symmetrised_ones(gather, symm
 
 def test_velocity_signal_conductivity_matches_brute_force_and_conserves_energy():
     """du_i/dt += sum_j m_j / rho_ij alpha_u |v_ij . x^_ij| (u_i - u_j) x^_ij . grad_i Wbar_ij
-    (tisph.conductivity), the difference of two runs that differ only in the term."""
+    (tisph.numerics.conductivity), the difference of two runs that differ only in the term."""
     state = disordered_state(2, 10, seed=3)
     base = dict(formulation="energy", kernel="wendland_c2", alpha=0.0, h_tol=1e-10, h_max_iter=60)
     plain = Simulation(state, SimConfig(**base))

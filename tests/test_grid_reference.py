@@ -10,8 +10,9 @@ import pytest
 from tisph.analysis import grid_field
 from tisph.analysis.grid_reference import GridReference, read_reference, write_reference
 from tisph.analysis.kh_amplitude import mode_amplitude
-from tisph.apps import kh
-from tisph.apps._cli import EXIT_BAD_INPUT, main
+from tisph.scenes import kh
+from tisph.apps._errors import EXIT_BAD_INPUT
+from tisph.apps._cli import main
 from tisph.ics.kh import kh_flow, kh_initial_state
 
 
@@ -148,7 +149,7 @@ def test_the_pyro_tool_on_a_tiny_grid(tmp_path, capsys):
     the seed's amplitude exactly (discrete orthogonality of the modes on the cells), the
     grid conserves mass."""
     pytest.importorskip("pyro")
-    from tisph.apps import reference
+    from tisph.tools import reference
 
     code = reference.main(["kh", "--n", "16", "--out", str(tmp_path), "--quiet",
                            "--set", "run.t_end=0.1", "--set", "run.output_dt=0.05"])
@@ -163,7 +164,7 @@ def test_the_pyro_tool_on_a_tiny_grid(tmp_path, capsys):
 
 
 def test_the_reference_tool_refuses_bad_input(capsys):
-    from tisph.apps import reference
+    from tisph.tools import reference
 
     for argv, message in ((["sod"], "no grid reference for scene 'sod'"),
                           (["blob", "--n", "21"], "21 cells per unit length do not tile the box 1.6 x 0.8"),
@@ -189,7 +190,7 @@ def test_blob_run_records_fraction_and_field_figures_against_a_reference(tmp_pat
     0.04 tau_KH): the run's fraction error is |f - 0.8| and its field L1 at t = 0 that of the
     particles against their own set-up."""
     from tisph.analysis.pyro_reference import BLOB_KEYS
-    from tisph.apps import blob
+    from tisph.scenes import blob
     from tisph.ics.blob import blob_flow, scene_blob_parameters
 
     params = blob.SCENE.parameters()

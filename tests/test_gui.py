@@ -21,9 +21,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tisph.apps import kh, sod
-from tisph.apps._cli import EXIT_BAD_INPUT, main
-from tisph.apps._gui import STOPPED_BY_USER, ColourLimits, _HeldDisplay, display_problem, libx11
+from tisph.scenes import kh, sod
+from tisph.apps._errors import EXIT_BAD_INPUT
+from tisph.apps._cli import main
+from tisph.apps._display import _HeldDisplay, display_problem, libx11
+from tisph.apps._gui import STOPPED_BY_USER
+from tisph.apps._gui_picture import ColourLimits
 
 ROOT = Path(__file__).resolve().parents[1]
 XVFB = shutil.which("Xvfb")
@@ -134,7 +137,7 @@ class Session:
 
 @pytest.mark.slow
 def test_scripted_session_pauses_steps_switches_field_snapshots_and_quits(x_display, tmp_path):
-    from tisph import io
+    from tisph.output import io
 
     out = tmp_path / "kh_gui"
     session = Session(x_display, out)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from test_gradh import contact_run
-from tisph.simulation import SimConfig, Simulation
+from tisph.numerics.simulation import SimConfig, Simulation
 
 
 def contact_sim(formulation, t_end, **overrides):

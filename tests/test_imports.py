@@ -1,34 +1,104 @@
-"""The application modules import each other without a circle (lazy imports inside functions
-included; imports under ``if TYPE_CHECKING:`` are for annotations only and left out)."""
-import re
+"""The import graph of the whole package (tisph/, apps/ as tisph.apps, tools/ as tisph.tools):
+no circle anywhere, and every import points down the layers of docs/architecture.md.  Lazy
+imports inside functions count; imports under ``if TYPE_CHECKING:`` are for annotations only
+and are left out."""
+import ast
 from pathlib import Path
 
-APPS = Path(__file__).resolve().parents[1] / "apps"
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = {"tisph": ROOT / "tisph", "tisph.apps": ROOT / "apps", "tisph.tools": ROOT / "tools"}
+
+#: Each layer and the layers its modules may import (besides their own).
+LAYERS = {
+    "core": set(),  # _version, backend, params, errors
+    "entry": {"core", "scenes"},  # the package itself: tisph.scene() and tisph.restart()
+    "numerics": {"core"},
+    "output": {"core", "numerics"},
+    "run": {"core", "numerics", "output"},
+    "ics": {"core", "numerics", "analysis"},
+    "analysis": {"core", "numerics", "output", "run", "ics"},
+    "scenes": {"core", "numerics", "output", "run", "ics", "analysis"},
+    "apps": {"core", "numerics", "output", "run", "ics", "analysis", "scenes"},
+    "tools": {"core", "numerics", "output", "run", "ics", "analysis", "scenes", "apps"},
+}
 
 
-def import_graph() -> dict:
-    modules = {p.stem for p in APPS.glob("*.py")}
-    graph = {}
-    for name in modules:
-        source = re.sub(r"if TYPE_CHECKING:\n(?:    .*\n)+", "", (APPS / f"{name}.py").read_text())
-        found = set(re.findall(r"from \.(\w+) import", source)) | set(re.findall(r"from tisph\.apps\.(\w+) import", source))
-        for group in re.findall(r"from \. import ([\w, ]+)", source):
-            found |= {part.strip() for part in group.split(",")}
-        graph[name] = {m for m in found if m in modules and m != name}
-    return graph
+def layer(module: str) -> str:
+    parts = module.split(".")
+    if module == "tisph":
+        return "entry"
+    return parts[1] if len(parts) > 1 and parts[1] in LAYERS else "core"
 
 
-def test_no_application_module_imports_itself_through_others():
-    graph = import_graph()
-    assert "_cli" in graph and "_swift" in graph["_cli"]  # the graph sees lazy imports
-    circles = []
+def package_modules() -> dict:
+    """Dotted name -> source file of every module of the package."""
+    found = {}
+    for package, directory in PACKAGES.items():
+        for path in directory.rglob("*.py"):
+            parts = path.relative_to(directory).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            found[".".join((package,) + parts)] = path
+    return found
+
+
+def imports_of(name: str, path: Path, modules: dict) -> set:
+    """The package's modules that ``name`` imports (``from tisph import backend`` names the
+    module tisph.backend, ``from tisph import __version__`` the package tisph)."""
+    tree = ast.parse(path.read_text())
+    annotation_only = {id(sub) for node in ast.walk(tree) if isinstance(node, ast.If)
+                       and getattr(node.test, "id", None) == "TYPE_CHECKING" for sub in ast.walk(node)}
+    package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    found = set()
+    for node in ast.walk(tree):
+        if id(node) in annotation_only:
+            continue
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = ".".join(package[:len(package) - node.level + 1] + [node.module or ""]).strip(".") \
+                if node.level else node.module
+            found |= {f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base for a in node.names}
+    return {m for m in found if m in modules and m != name}
+
+
+@pytest.fixture(scope="module")
+def graph():
+    modules = package_modules()
+    return {name: imports_of(name, path, modules) for name, path in modules.items()}
+
+
+def test_the_graph_sees_every_package_and_lazy_imports(graph):
+    assert {"tisph.numerics.engine", "tisph.scenes.kh", "tisph.apps._cli", "tisph.tools.report"} <= set(graph)
+    assert "tisph.scenes.api" in graph["tisph"]  # tisph.scene() imports it inside the function
+    assert "tisph.numerics.particles" in graph["tisph.numerics.engine"]
+
+
+def test_no_module_imports_itself_through_others(graph):
+    circles = set()
     for start in graph:
         stack = [(start, [start])]
         while stack:
             node, path = stack.pop()
             for nxt in graph[node]:
                 if nxt == start:
-                    circles.append(" -> ".join(path + [start]))
+                    circles.add(" -> ".join(path + [start]))
                 elif nxt not in path:
                     stack.append((nxt, path + [nxt]))
-    assert circles == []
+    assert sorted(circles) == []
+
+
+def test_every_import_points_down_the_layers(graph):
+    """Numerics import no output, run, scene or command line; the library never imports apps or
+    tools; the command line never imports the tools (``tisph <tool>`` finds them by name)."""
+    wrong = sorted(f"{name} -> {target}" for name, targets in graph.items() for target in targets
+                   if layer(target) != layer(name) and layer(target) not in LAYERS[layer(name)])
+    assert wrong == []
+
+
+def test_the_layer_check_would_catch_a_wrong_import(graph):
+    bad = dict(graph, **{"tisph.numerics.kernels": graph["tisph.numerics.kernels"] | {"tisph.scenes.kh"}})
+    assert [f"{n} -> {t}" for n, ts in bad.items() for t in ts
+            if layer(t) != layer(n) and layer(t) not in LAYERS[layer(n)]] == ["tisph.numerics.kernels -> tisph.scenes.kh"]

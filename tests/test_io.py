@@ -1,4 +1,4 @@
-"""Snapshots in SWIFT's layout (tisph.io) and atomic writes (tisph.atomic)."""
+"""Snapshots in SWIFT's layout (tisph.output.io) and atomic writes (tisph.output.atomic)."""
 from __future__ import annotations
 
 import json
@@ -10,11 +10,11 @@ import h5py
 import numpy as np
 import pytest
 
-from tisph.atomic import WriteError
+from tisph.output.atomic import WriteError
 
-from tisph import io
-from tisph.atomic import atomic_write_json, atomic_write_text
-from tisph.state import ParticleState
+from tisph.output import io
+from tisph.output.atomic import atomic_write_json, atomic_write_text
+from tisph.numerics.state import ParticleState
 
 SCHEME = {"scheme": "energy", "kernel": "wendland_c4", "gamma": 5.0 / 3.0, "eta": 1.2, "neighbours": 38.0}
 PARAMETERS = {
@@ -78,8 +78,8 @@ def test_kernel_gamma_matches_dehnen_aly_table(kernel, dim):
 
 @pytest.mark.parametrize("kernel,dim", sorted(DEHNEN_ALY_TABLE_1))
 def test_kernel_gamma_is_support_over_twice_the_standard_deviation(kernel, dim):
-    """H/h with h = 2 sigma, sigma^2 = (1/d) int r^2 W d^d r, by quadrature of tisph.kernels' W."""
-    kernels = pytest.importorskip("tisph.kernels")
+    """H/h with h = 2 sigma, sigma^2 = (1/d) int r^2 W d^d r, by quadrature of tisph.numerics.kernels' W."""
+    kernels = pytest.importorskip("tisph.numerics.kernels")
     w = kernels.get_kernel(kernel, dim)
     nodes, weights = np.polynomial.legendre.leggauss(40)
     moments = np.zeros(2)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from tisph.kernels import KERNEL_NAMES, get_kernel
+from tisph.numerics.kernels import KERNEL_NAMES, get_kernel
 
 _R = 4001
 _r = ti.field(ti.f64, _R)

@@ -1,4 +1,4 @@
-"""The Kelvin-Helmholtz scene (tisph.apps.kh): initial state through build(), error figures, the CLI."""
+"""The Kelvin-Helmholtz scene (tisph.scenes.kh): initial state through build(), error figures, the CLI."""
 from __future__ import annotations
 
 import csv
@@ -10,11 +10,12 @@ import pytest
 from PIL import Image
 
 from tisph.analysis.kh_amplitude import mode_amplitude
-from tisph.apps import kh
-from tisph.apps._cli import EXIT_BAD_INPUT, main
+from tisph.scenes import kh
+from tisph.apps._errors import EXIT_BAD_INPUT
+from tisph.apps._cli import main
 from tisph.ics.kh import mcnally_profile
-from tisph.state import neighbour_number
-from tisph.video import read_video_info
+from tisph.numerics.state import neighbour_number
+from tisph.output.video import read_video_info
 
 
 def scene_params(**overrides):

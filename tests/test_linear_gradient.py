@@ -3,11 +3,11 @@ Cabezon & Escartin (2012) in the forces of every formulation."""
 import numpy as np
 import pytest
 
-from tisph import checkpoint, io
-from tisph.formulations import FORMULATIONS
-from tisph.kernels import get_kernel
-from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState
+from tisph.output import checkpoint, io
+from tisph.numerics.formulations import FORMULATIONS
+from tisph.numerics.kernels import get_kernel
+from tisph.numerics.simulation import SimConfig, Simulation
+from tisph.numerics.state import ParticleState
 
 from test_engine import disordered_state
 

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from tisph.neighbours import GridError, NeighbourGrid
-from tisph.particles import ParticleStore
-from tisph.state import ParticleState
+from tisph.numerics.neighbours import GridError, NeighbourGrid
+from tisph.numerics.particles import ParticleStore
+from tisph.numerics.state import ParticleState
 
 MAX_NGB = 400
 

@@ -10,10 +10,12 @@ import h5py
 import numpy as np
 import pytest
 
-from tisph import io
-from tisph.apps import _cli, kh, sod
-from tisph.apps._cli import EXIT_BAD_INPUT, EXIT_OUTPUT, EXIT_UNSTABLE, main
-from tisph.atomic import WriteError, atomic_write_csv
+from tisph.output import io
+from tisph.output.outdir import scene_output_patterns
+from tisph.scenes import kh, sod
+from tisph.apps._errors import EXIT_BAD_INPUT, EXIT_OUTPUT, EXIT_UNSTABLE
+from tisph.apps._cli import main
+from tisph.output.atomic import WriteError, atomic_write_csv
 
 SOD = ["--n", "60", "--t-end", "0.06", "--snapshot-dt", "0.02", "--quiet"]
 # what h5py raises on a full disk (its RuntimeError, text as HDF5 1.14 words it)
@@ -86,7 +88,7 @@ def test_when_even_the_summary_fails_stderr_says_what_was_kept(tmp_path, capsys,
     def no_summary(path, *args, **kwargs):
         raise WriteError(path, "No space left on device")
 
-    monkeypatch.setattr("tisph.atomic.atomic_write_json", no_summary)
+    monkeypatch.setattr("tisph.output.atomic.atomic_write_json", no_summary)
     out = tmp_path / "run"
     code, _, err = run(sod, SOD + ["--out", str(out)], capsys)
     assert code == EXIT_OUTPUT
@@ -141,9 +143,9 @@ def test_a_new_run_clears_exactly_the_files_its_scene_writes(tmp_path, capsys):
     assert run(sod, SOD + ["--out", str(out)], capsys)[0] == 0
     assert [p.name for p in sorted((out / "snapshots").iterdir())] == [f"snapshot_{k:04d}.hdf5" for k in range(4)]
     assert (out / "notes.txt").read_text() == "mine\n" and not stale.exists()
-    assert "snapshots/snapshot_*.hdf5" in _cli.scene_output_patterns(sod.SCENE)
-    assert "profile.png" in _cli.scene_output_patterns(sod.SCENE)
-    assert {"frames/frame_*.png", "kh.mp4", "amplitude.csv", "amplitude.png"} <= set(_cli.scene_output_patterns(kh.SCENE))
+    assert "snapshots/snapshot_*.hdf5" in scene_output_patterns(sod.SCENE)
+    assert "profile.png" in scene_output_patterns(sod.SCENE)
+    assert {"frames/frame_*.png", "kh.mp4", "amplitude.csv", "amplitude.png"} <= set(scene_output_patterns(kh.SCENE))
 
 
 @pytest.fixture(scope="module")
@@ -253,7 +255,7 @@ def test_a_run_that_would_write_too_many_files_is_refused_with_its_figure(argv, 
 
 
 def test_a_frame_larger_than_the_memory_is_refused(tmp_path, capsys, monkeypatch):
-    from tisph.apps import _size
+    from tisph.scenes import size as _size
 
     monkeypatch.setattr(_size, "available_memory", lambda: 2 ** 30)
     code, _, err = run(kh, ["--set", "run.resolution=30000", "--dry-run", "--out", str(tmp_path / "never")], capsys)
@@ -287,7 +289,7 @@ def test_analyse_refuses_foreign_truncated_mixed_and_other_scenes_files(sod_run,
     assert "is of another run than a_0000.hdf5" in analyse(mixed)
     square = tmp_path / "square"
     square.mkdir()
-    from tisph.apps import square as square_app
+    from tisph.scenes import square as square_app
 
     assert main(square_app.SCENE, ["--n", "16", "--max-steps", "1", "--no-frames", "--quiet",
                                    "--out", str(tmp_path / "sq")]) == 0
@@ -300,7 +302,7 @@ def test_analyse_refuses_foreign_truncated_mixed_and_other_scenes_files(sod_run,
 
 def test_the_api_shares_the_command_lines_checks_and_a_closed_run_says_so(monkeypatch):
     import tisph
-    from tisph.apps import _size
+    from tisph.scenes import size as _size
 
     with pytest.raises(ValueError, match="compare must be True or False, got 'no'"):
         tisph.scene("sod", compare="no")

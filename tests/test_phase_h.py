@@ -1,4 +1,4 @@
-"""sph.h_from = phase (tisph.phase): H continuous across a contact, the energy form's blip gone.
+"""sph.h_from = phase (tisph.numerics.phase): H continuous across a contact, the energy form's blip gone.
 
 Measured on the 1:4 contact (n = 400, cubic, t = 1), max |P/P0 - 1|: energy 0.267 with H from
 the number density, 0.0022 with phase weights; standard SPH with phase weights 0.205.
@@ -8,11 +8,11 @@ import json
 import numpy as np
 import pytest
 
-from tisph.apps import contact, sod
+from tisph.scenes import contact, sod
 from tisph.apps._cli import main
 from tisph.ics.square import square_initial_state
-from tisph.phase import phase_weights
-from tisph.simulation import SimConfig, Simulation
+from tisph.numerics.phase import phase_weights
+from tisph.numerics.simulation import SimConfig, Simulation
 
 from test_restart import assert_restart_continues_bitwise, shuffled
 from test_tube_scenes import run_scene

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from tisph.ics.lattice import cubic_lattice
-from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState, support_radius
+from tisph.numerics.simulation import SimConfig, Simulation
+from tisph.numerics.state import ParticleState, support_radius
 
 pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
 
@@ -158,7 +158,7 @@ def test_sod_keeps_its_shock_with_reconstruction(formulation):
     ("sedov", "energy", 1.002),
 ])
 def test_strong_shocks_keep_the_plain_viscositys_error_with_reconstruction(tmp_path, case_name, formulation, margin):
-    from tisph.apps import stability
+    from tisph.tools import stability
 
     case = next(c for c in stability.CASES if c.name == case_name)
     plain, reconstructed = stability.run_suite([case], [formulation, f"{formulation}+kernel+rec"], quick=False,
@@ -194,7 +194,7 @@ def test_slopes_are_exact_for_linear_fields_on_a_disordered_state():
 def test_a_particle_whose_matrix_cannot_be_inverted_takes_the_kernel_gradients_slopes():
     """One row of particles in a 2D box: no tau_i can be inverted, so every slope is the kernel
     gradient's sum_j V_j (f_j - f_i) dW/dr(r_ij, H_i) x_ij / r_ij (the brute-force sum here)."""
-    from tisph.kernels import get_kernel
+    from tisph.numerics.kernels import get_kernel
 
     n = 24
     x = np.column_stack([(np.arange(n) + 0.5) / n, np.full(n, 0.5)])

@@ -2,8 +2,9 @@
 import numpy as np
 import pytest
 
-from tisph.apps import _cli, contact
-from tisph.simulation import Simulation
+from tisph.scenes.runs import sim_config
+from tisph.scenes import contact
+from tisph.numerics.simulation import Simulation
 
 
 def _contact(start: str, formulation: str, cycles: int = 150):
@@ -12,7 +13,7 @@ def _contact(start: str, formulation: str, cycles: int = 150):
                  f"sph.formulation={formulation}"):
         params.assign(text)
     contact.validate(params)
-    config = _cli.sim_config(contact.SCENE, params, formulation)
+    config = sim_config(contact.SCENE, params, formulation)
     return contact.prepare(contact.build(params), params, config), config
 
 

@@ -1,4 +1,4 @@
-"""SPH images (tisph.render): mass of one particle, uniform lattices, brute-force pixel sums, 3D."""
+"""SPH images (tisph.output.render): mass of one particle, uniform lattices, brute-force pixel sums, 3D."""
 from __future__ import annotations
 
 import math
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from tisph.ics.lattice import hexagonal_lattice
-from tisph.render import Renderer, field_name
-from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState
+from tisph.output.render import Renderer, field_name
+from tisph.numerics.simulation import SimConfig, Simulation
+from tisph.numerics.state import ParticleState
 
 
 def make_sim(x, h, box, *, m=None, u=None, v=None, kernel="wendland_c4"):

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from tisph.apps import report
+from tisph.tools import report
 
 pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
 

@@ -14,12 +14,13 @@ import h5py
 import numpy as np
 import pytest
 
-from tisph import checkpoint, io
-from tisph.apps import sod
-from tisph.apps._cli import load_restart, main
+from tisph.output import checkpoint, io
+from tisph.scenes import sod
+from tisph.scenes.restart import load_restart
+from tisph.apps._cli import main
 from tisph.ics.square import square_initial_state
-from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState
+from tisph.numerics.simulation import SimConfig, Simulation
+from tisph.numerics.state import ParticleState
 
 # t_end 0.1 with outputs every 0.04 and snapshots every 0.03: the stop times interleave
 # (0.03 s, 0.04 o, 0.06 s, 0.08 o, 0.09 s, 0.1 o), so the restarted run must cap dt at both.

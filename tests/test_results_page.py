@@ -1,5 +1,5 @@
 """The results page is written from the tools' own outputs, and says what is missing."""
-from tisph.apps import results_page, stability
+from tisph.tools import results_page, stability
 
 
 def test_page_tables_come_from_the_suite_output_and_missing_inputs_are_named(tmp_path):

@@ -12,15 +12,16 @@ import numpy as np
 import pytest
 
 import tisph
-from tisph import checkpoint, io
-from tisph.formulations.energy import EnergySPH
-from tisph.apps import sod
-from tisph.apps._cli import EXIT_BAD_INPUT, EXIT_INTERRUPTED, main
+from tisph.output import checkpoint, io
+from tisph.numerics.formulations.energy import EnergySPH
+from tisph.scenes import sod
+from tisph.apps._errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from tisph.apps._cli import main
 from tisph.run import last_output_index, output_schedule
 from tisph.ics.lattice import cubic_lattice
 from tisph.ics.square import square_initial_state
-from tisph.simulation import SimConfig, Simulation
-from tisph.state import ParticleState, support_radius
+from tisph.numerics.simulation import SimConfig, Simulation
+from tisph.numerics.state import ParticleState, support_radius
 
 PARAMETERS = {"Scene:name": "square", "SPH:eta": 1.2, "SPH:balsara": True, "Run:n": 16}
 
@@ -217,8 +218,8 @@ def test_sigint_writes_final_snapshot_and_interrupted_summary(tmp_path):
 def test_rerendered_image_equals_the_running_simulations_image(run2d):
     """The render app loads a snapshot with its saved densities and cell order, so the
     renderer sees exactly the state the run had: identical pixels, not merely close ones."""
-    from tisph.apps.render import Panel
-    from tisph.render import Renderer
+    from tisph.tools.render import Panel
+    from tisph.output.render import Renderer
 
     sim, path = run2d[0], run2d[1]
     live = Renderer(sim)
@@ -235,8 +236,8 @@ def test_rerendered_image_equals_the_running_simulations_image(run2d):
 def test_render_app_draws_one_frame_per_snapshot_and_the_video(run2d, tmp_path, capsys):
     from PIL import Image
 
-    from tisph.apps import render
-    from tisph.video import read_video_info
+    from tisph.tools import render
+    from tisph.output.video import read_video_info
 
     folder = tmp_path / "run" / "snapshots"
     folder.mkdir(parents=True)
@@ -252,7 +253,7 @@ def test_render_app_draws_one_frame_per_snapshot_and_the_video(run2d, tmp_path, 
 
 
 def test_render_app_rejects_1d_snapshots_in_one_line(tmp_path, capsys):
-    from tisph.apps import render
+    from tisph.tools import render
 
     path = no_restart_data(tmp_path / "tube.hdf5")
     out = tmp_path / "never"
@@ -269,7 +270,7 @@ def test_render_app_draws_a_compare_directory_side_by_side_with_a_grid_reference
     from PIL import Image
 
     from tisph.analysis.grid_reference import GridReference, write_reference
-    from tisph.apps import render
+    from tisph.tools import render
 
     sim = run2d[0]
     snapshots = tmp_path / "run" / "snapshots"

@@ -4,9 +4,10 @@ import math
 
 import pytest
 
-from tisph.apps import _cli, square
-from tisph.apps._cli import sim_config
-from tisph.simulation import Simulation
+from tisph.apps import _cli
+from tisph.scenes import square
+from tisph.scenes.runs import sim_config
+from tisph.numerics.simulation import Simulation
 
 
 class _Run:

@@ -5,7 +5,7 @@ import re
 
 import pytest
 
-from tisph.apps import stability
+from tisph.tools import stability
 
 pytestmark = pytest.mark.slow  # pytest -m 'not slow' leaves this file out (README)
 
@@ -96,7 +96,8 @@ def test_a_scene_case_is_the_scene_run_of_the_command_line(energy_results, tmp_p
     same errors as ``python -m tisph.apps.contact`` with those options, to the last bit."""
     import json
 
-    from tisph.apps import _cli, contact
+    from tisph.apps import _cli
+    from tisph.scenes import contact
 
     _, results = energy_results
     suite = next(r for r in results if r.case == "contact4")

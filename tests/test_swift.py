@@ -1,4 +1,4 @@
-"""--export-swift and --analyse: a scene handed to SWIFT and SWIFT's files read back (tisph.swift)."""
+"""--export-swift and --analyse: a scene handed to SWIFT and SWIFT's files read back (tisph.output.swift)."""
 import json
 import shutil
 
@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 import yaml
 
-from tisph import io, swift
-from tisph.apps import _cli, contact, kh, sod
+from tisph.output import io, swift
+from tisph.apps import _cli
+from tisph.scenes import contact, kh, sod
 
 
 def _export(scene, tmp_path, *argv):
@@ -98,7 +99,7 @@ def test_options_without_a_swift_counterpart_are_named_in_one_line_each(tmp_path
     readme = (out / "README.txt").read_text()
     assert "--with-hydro=minimal" in readme and "--with-hydro-dimension=1" in readme
     assert "--disable-hand-vec" not in readme  # the cubic spline is hand-vectorised
-    warnings = [r.getMessage() for r in caplog.records if r.name == "tisph.swift"]
+    warnings = [r.getMessage() for r in caplog.records if r.name == "tisph.output.swift"]
     assert any("formulation 'standard'" in w and "'minimal'" in w for w in warnings)
     assert any("sph.conductivity" in w for w in warnings)
     assert any("gamma = 1.3" in w and "assumes 4/3" in w for w in warnings)
@@ -153,7 +154,7 @@ def test_bad_requests_are_one_line_errors(tmp_path, capsys):
 
 def test_the_render_app_draws_snapshots_in_swift_own_layout(tmp_path):
     import tisph
-    from tisph.apps import render
+    from tisph.tools import render
 
     folder = tmp_path / "swift_run"
     folder.mkdir()

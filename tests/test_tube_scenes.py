@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from tisph.apps import contact, sod
-from tisph.apps._cli import sim_config
-from tisph.simulation import Simulation
+from tisph.scenes import contact, sod
+from tisph.scenes.runs import sim_config
+from tisph.numerics.simulation import Simulation
 
 
 class _Run:
@@ -65,7 +65,7 @@ def test_a_run_keeps_its_colour_in_every_profile_panel(tmp_path, monkeypatch):
     from matplotlib.colors import to_hex
     from matplotlib.figure import Figure
 
-    from tisph.apps._profiles import plot_profiles
+    from tisph.scenes.profiles import plot_profiles
 
     drawn = []
     save = Figure.savefig

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tisph import colour, video
+from tisph.output import colour, video
 
 GREY = 200
 

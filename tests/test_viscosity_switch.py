@@ -3,9 +3,9 @@ restart and bad values."""
 import numpy as np
 import pytest
 
-from tisph.apps import sod
+from tisph.scenes import sod
 from tisph.apps._cli import main
-from tisph.simulation import SimConfig, Simulation
+from tisph.numerics.simulation import SimConfig, Simulation
 
 from test_engine import lattice_state
 from test_restart import assert_restart_continues_bitwise, moving_square, shuffled

@@ -1,12 +1,12 @@
 """tisph: energy-form and standard SPH in Taichi.
 
 The library never calls ``ti.init`` at import; :mod:`tisph.backend` does that once.  Scripts
-start from :func:`scene`; the engine itself is :class:`tisph.simulation.Simulation`.
+start from :func:`scene`; the engine itself is :class:`tisph.numerics.simulation.Simulation`.
 """
 
 import os as _os
 
-__version__ = "0.2.0"
+from tisph._version import __version__  # noqa: F401 (the package's version)
 
 # Taichi prints a version banner on stdout when it is imported, before any option is parsed, so
 # it would precede --help, --version and every one-line error; summary.json records the
@@ -19,17 +19,17 @@ def scene(name: str, **options):
 
     ``name``: sod, contact, square, kh or blob.  Options: ``n``, ``formulation``, ``kernel``,
     ``t_end``, ``compare``, ``set`` (a mapping of parameter overrides, the keys ``--help`` lists),
-    ``out`` and ``precision``; see :class:`tisph.apps.api.SceneRun` for what the run can do.
+    ``out`` and ``precision``; see :class:`tisph.scenes.api.SceneRun` for what the run can do.
     """
-    from .apps.api import SceneRun
+    from tisph.scenes.api import SceneRun
 
     return SceneRun(name, **options)
 
 
 def restart(name: str, snapshot, **options):
     """The run stored in ``snapshot`` (written by a run of scene ``name``, from the command line or
-    :meth:`tisph.apps.api.SceneRun.write_snapshot`), ready to continue it bit for bit.  Options as
+    :meth:`tisph.scenes.api.SceneRun.write_snapshot`), ready to continue it bit for bit.  Options as
     for :func:`scene` override the stored parameters."""
-    from .apps.api import SceneRun
+    from tisph.scenes.api import SceneRun
 
     return SceneRun(name, restart=snapshot, **options)

@@ -75,7 +75,7 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
         ti.init(**kwargs)
     log.debug("%s", banner.getvalue().strip())
     # Taichi writes its offline cache when the program is torn down, which interpreter exit does
-    # not guarantee while compiled engines are still referenced (tisph.engine keeps them)
+    # not guarantee while compiled engines are still referenced (tisph.numerics.engine keeps them)
     atexit.register(ti.reset)
     _active = config
     log.info("taichi initialised: %s", config)

@@ -38,7 +38,7 @@ def shepard_density(x, m, rho, h, kernel: str, shape, box=(1.0, 1.0)) -> np.ndar
 
     ``x`` (N, 2) positions, ``m``, ``rho``, ``h`` (N,) masses, densities and support radii H.
     """
-    from tisph.kernels import get_kernel
+    from tisph.numerics.kernels import get_kernel
 
     x = np.asarray(x, dtype=np.float64)
     m, rho, h = (np.asarray(a, dtype=np.float64) for a in (m, rho, h))

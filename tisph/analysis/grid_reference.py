@@ -4,7 +4,7 @@ A reference is one HDF5 file (written by :func:`write_reference`, computed by
 :mod:`tisph.analysis.pyro_reference`, command ``tisph reference``) holding
 
 * ``fields/t`` (T) and ``fields/density`` (T, N, N): the density on the grid's cells at a few
-  times, row 0 at the bottom of the box (y up), as :class:`tisph.render.Renderer` draws images;
+  times, row 0 at the bottom of the box (y up), as :class:`tisph.output.render.Renderer` draws images;
 * ``series/t`` and ``series/<name>`` (e.g. ``M``, the McNally mode amplitude, or ``cloud_fraction``)
   at the scene's output times;
 * attributes: ``scene``, ``variant``, ``cells`` (N), ``box`` (Lx, Ly), ``parameters`` (JSON: the
@@ -73,7 +73,7 @@ def write_reference(path, ref: GridReference) -> Path:
     """Write ``ref`` to ``path`` (HDF5, float32 fields, gzip), atomically."""
     import h5py
 
-    from tisph.atomic import atomic_path
+    from tisph.output.atomic import atomic_path
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

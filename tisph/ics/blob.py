@@ -28,7 +28,7 @@ import numpy as np
 
 from tisph.analysis.cloud import cloud_crushing_time, tau_kh
 from tisph.ics.lattice import cubic_lattice, hexagonal_lattice, hexagonal_rows_for
-from tisph.state import ParticleState, support_radius
+from tisph.numerics.state import ParticleState, support_radius
 
 log = logging.getLogger(__name__)
 

@@ -61,7 +61,7 @@ integer count cannot hit rho2 / rho1 exactly) is logged, and the realised layer 
 for u and h so that the pressure is exactly uniform.
 
 Derived fields: u = P / ((gamma - 1) rho) at each particle (uniform P), vx from the profile
-at the particle's y, h = support radius H = 2 eta V^(1/2) with V = m / rho (tisph.state;
+at the particle's y, h = support radius H = 2 eta V^(1/2) with V = m / rho (tisph.numerics.state;
 the engine recomputes h).  ``state.extra["rho"]`` holds the density the particle was placed for.
 """
 from __future__ import annotations
@@ -73,7 +73,7 @@ from numbers import Integral
 import numpy as np
 
 from tisph.ics.lattice import hexagonal_rows_for
-from tisph.state import ParticleState, support_radius
+from tisph.numerics.state import ParticleState, support_radius
 
 log = logging.getLogger(__name__)
 

@@ -17,7 +17,7 @@ import logging
 
 import numpy as np
 
-from ..state import ParticleState
+from tisph.numerics.state import ParticleState
 
 log = logging.getLogger(__name__)
 
@@ -26,9 +26,9 @@ def relax_to_uniform_pressure(state: ParticleState, config, pressure: float, cyc
                               steps: int = 4) -> ParticleState:
     """The relaxed copy of ``state`` for the formulation of ``config`` (a SimConfig); see the
     module docstring.  Logs max |P/P0 - 1| before and after."""
-    from ..integrator import InstabilityError
-    from ..neighbours import GridError
-    from ..simulation import Simulation
+    from tisph.numerics.integrator import InstabilityError
+    from tisph.numerics.neighbours import GridError
+    from tisph.numerics.simulation import Simulation
 
     if cycles < 0 or steps < 1:
         raise ValueError(f"relaxation needs cycles >= 0 and steps >= 1, got {cycles} and {steps}")

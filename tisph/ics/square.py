@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from tisph.ics.lattice import cubic_lattice
-from tisph.state import ParticleState, support_radius
+from tisph.numerics.state import ParticleState, support_radius
 
 log = logging.getLogger(__name__)
 

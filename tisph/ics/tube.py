@@ -12,7 +12,7 @@ import logging
 
 import numpy as np
 
-from ..state import ParticleState, support_radius
+from tisph.numerics.state import ParticleState, support_radius
 
 log = logging.getLogger(__name__)
 

@@ -7,7 +7,7 @@ A :class:`Runner` owns everything between "initial state built" and "final snaps
 * the stop conditions: ``max_steps``, a wall-clock limit, SIGINT / SIGTERM at a step boundary
   (:mod:`.signals`), an observer raising :class:`StopRun` (the live window's quit key), a time
   step collapsed so far that finishing would take more than ``max_projected_steps`` steps;
-  :class:`tisph.integrator.InstabilityError` and :class:`tisph.neighbours.GridError` end the
+  :class:`tisph.numerics.integrator.InstabilityError` and :class:`tisph.numerics.neighbours.GridError` end the
   run as unstable;
 * snapshots (:class:`SnapshotWriter`, restart files) and restart (:meth:`Run.restore`);
 * :class:`Observer` hooks: ``started``, ``stepped`` (after every step of the runs), ``output``
@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, Sequence
 
-from ..atomic import WriteError
-from ..integrator import InstabilityError
+from tisph.output.atomic import WriteError
+from tisph.numerics.integrator import InstabilityError
 from .schedule import last_output_index, output_schedule, passed
 from .signals import Interrupted, StopSignals
 
@@ -66,12 +66,12 @@ class Run:
 
     @classmethod
     def restore(cls, snapshot, config, t_end: float, output_dt: float) -> "Run":
-        """The run stored in a restart snapshot (:mod:`tisph.io`), ready for its next step.
+        """The run stored in a restart snapshot (:mod:`tisph.output.io`), ready for its next step.
 
         A run stopped between outputs had its diagnostics recorded at its stopping time; the
         restarted run repeats the outputs after the last one it passed, so those records go.
         """
-        from .. import checkpoint
+        from tisph.output import checkpoint
 
         sim = checkpoint.simulation_from_snapshot(snapshot, config)
         meta = snapshot.restart["runner"]
@@ -86,7 +86,7 @@ class Run:
 class SnapshotWriter:
     """Restart snapshots of a runner's runs: DIR/snapshot_NNNN.hdf5, or DIR/<formulation>/... when
     there are several runs.  ``parameters`` (flat "section:key" values), ``code`` and ``meta`` go
-    into every file (:func:`tisph.checkpoint.write_simulation_snapshot`)."""
+    into every file (:func:`tisph.output.checkpoint.write_simulation_snapshot`)."""
 
     def __init__(self, directory, *, parameters: dict, code: Optional[dict] = None, meta: Optional[dict] = None):
         self.directory = Path(directory)
@@ -100,8 +100,8 @@ class SnapshotWriter:
 
     def write(self, run: Run, several: bool = False, path=None) -> Path:
         """Write one run's snapshot; a failed write (disk full, ...) raises
-        :class:`tisph.atomic.WriteError`, which stops the run (:meth:`Runner.run`)."""
-        from .. import checkpoint
+        :class:`tisph.output.atomic.WriteError`, which stops the run (:meth:`Runner.run`)."""
+        from tisph.output import checkpoint
 
         path = Path(path) if path is not None else self.path(run, several)
         meta = dict(self.meta, formulation=run.formulation, snapshot_index=run.snapshot_index,
@@ -136,7 +136,7 @@ class Runner:
 
     ``outcome`` after :meth:`run`: "finished", "limit" (max_steps or the wall-clock limit),
     "unstable", "interrupted" (a signal), "stopped" (an observer's :class:`StopRun`) or "write
-    failed" (an output could not be written, :class:`tisph.atomic.WriteError`: the run stops at
+    failed" (an output could not be written, :class:`tisph.output.atomic.WriteError`: the run stops at
     once, without the final snapshot it could not write); each run's ``status`` says the same in
     words, as summary.json records it.
     """
@@ -260,7 +260,7 @@ class Runner:
     def run(self) -> str:
         """Run to t_end (or a stop condition), write the final snapshots, tell the observers;
         returns ``outcome``."""
-        from ..neighbours import GridError
+        from tisph.numerics.neighbours import GridError
 
         signals = self.signals
         if signals is not None:

@@ -1,0 +1,249 @@
+"""How the command line runs a parsed scene: size checks, the output directory, the run with its
+progress lines and live window, errors, pictures, video and summary.json, and the exit status
+(:mod:`tisph.apps._errors`)."""
+from __future__ import annotations
+
+import gc
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+
+from tisph.params import Parameters
+from tisph.run import Run, last_output_index
+
+from tisph.apps._errors import EXIT_INTERRUPTED, EXIT_OUTPUT, EXIT_UNSTABLE
+from tisph.errors import BadInput
+from tisph.output.outdir import OutputDirectory, scene_output_patterns
+from tisph.scenes.runs import RunContext, make_runner, restore_run, write_summary
+from tisph.scenes.base import Scene, run_formulations
+from tisph.scenes.runs import new_runs
+
+
+def _resume_frames(directory: Path, count: int):
+    """A FrameSequence that keeps the first ``count`` frames of an earlier run and writes on after them."""
+    from tisph.output.video import FrameSequence, list_frames
+
+    frames = FrameSequence(directory, clear_existing=False)
+    kept = list_frames(directory)[:count]
+    for stale in list_frames(directory)[count:]:
+        stale.unlink()
+    if kept:
+        import imageio.v3 as iio
+
+        height, width = iio.improps(kept[0]).shape[:2]
+        frames._size = (width, height)  # FrameSequence has no public resume; it numbers by _paths
+        frames._paths = list(kept)
+    return frames
+
+def check_size(scene: Scene, params: Parameters, formulations: list, dry_run: bool, quiet: bool = True) -> bool:
+    """Size the run of ``formulations`` before generating it (:func:`tisph.scenes.size.check_fits`,
+    BadInput when it would not fit): with ``dry_run`` print the size and return True (nothing is
+    written), else print it as the run's first line unless ``quiet``."""
+    from tisph.scenes.size import check_fits
+
+    size = check_fits(scene, params, formulations)
+    if dry_run:
+        print(f"{scene.name} at n = {params['run.n']}: {size.describe()}; nothing written")
+        return True
+    if not quiet:
+        print(f"{scene.name} [{','.join(formulations)}] at n = {params['run.n']}: {size.describe()}", flush=True)
+    return False
+
+
+def execute(scene: Scene, params: Parameters, args) -> int:
+    """Run a validated scene; returns the exit status."""
+    from tisph import backend
+    from tisph.numerics import engine as engines
+    from tisph.numerics.neighbours import GridError
+
+    from tisph.apps._display import check_gui
+
+    check_gui(scene, params, args)
+    if getattr(args, "export_swift", None) or getattr(args, "analyse", None):
+        from tisph.apps._swift import analyse_scene, export_scene
+
+        if args.export_swift and args.analyse:
+            raise BadInput("--export-swift and --analyse exclude each other")
+        if getattr(args, "restart_snapshot", None) is not None or getattr(args, "gui", False):
+            raise BadInput("--export-swift and --analyse run nothing: leave out --restart and --gui")
+        if args.export_swift:
+            return export_scene(scene, params, args.export_swift, quiet=args.quiet)
+        return analyse_scene(scene, params, args)
+    wall0 = time.perf_counter()
+    formulations = run_formulations(params)
+    restart = getattr(args, "restart_snapshot", None)
+    check_writable_video(scene, params, args)
+    if restart is None and check_size(scene, params, formulations, getattr(args, "dry_run", False), args.quiet):
+        return 0
+    built0 = engines.stats.built
+    if not args.quiet:
+        print(f"{scene.name} [{','.join(formulations)}]: building the initial state and the engines "
+              f"(kernels compile on a first run, later runs load them from the cache) ...", flush=True)
+    threads = params["run.threads"] or None
+    backend.init(precision=params["run.precision"], threads=threads)
+    try:
+        if restart is not None:
+            runs = [restore_run(scene, params, restart)]
+        else:
+            announce = None if args.quiet else lambda line: print(line, flush=True)
+            runs = new_runs(scene, params, announce=announce)
+    except (ValueError, GridError) as exc:
+        raise BadInput(str(exc)) from None
+    out = Path(args.out)
+    directory = OutputDirectory(out)
+    directory.acquire()  # BadInput while another run writes there
+    try:
+        if restart is not None:
+            check_restart_outputs(out, runs[0])
+        else:
+            directory.clear(scene_output_patterns(scene))
+        return _execute_locked(scene, params, args, runs, out, wall0, built0)
+    finally:
+        directory.release()
+
+
+def kept_outputs(out: Path) -> str:
+    """What a run whose summary.json could not be written leaves in ``out``, in words."""
+    snapshots = sorted(p.relative_to(out).as_posix() for p in out.glob("snapshots/**/snapshot_*.hdf5"))
+    kept = [name for name in ("config.toml",) if (out / name).is_file()]
+    if snapshots:
+        kept.append(f"{len(snapshots)} snapshots (the last {snapshots[-1]})")
+    return "kept: " + (", ".join(kept) if kept else "nothing")
+
+
+def check_writable_video(scene: Scene, params: Parameters, args) -> None:
+    """BadInput before any work for a --video path that cannot take the video (a directory, or a
+    parent that cannot be created or written)."""
+    video = getattr(args, "video", None)
+    if not video or not (params["run.frames"] and scene.has_frames):
+        return
+    path = Path(video)
+    if path.is_dir():
+        raise BadInput(f"--video {video}: is a directory, not a video file path")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise BadInput(f"--video {video}: {parent} is not a writable directory")
+
+
+def check_restart_outputs(out: Path, run: Run) -> None:
+    """A restart writes its snapshots from the stored one's number on: BadInput where DIR/snapshots
+    already holds snapshots from there on (another run's, which it would overwrite)."""
+    later = sorted(p.name for p in (out / "snapshots").glob("snapshot_*.hdf5")
+                   if p.stem[len("snapshot_"):].isdigit() and int(p.stem[len("snapshot_"):]) >= run.snapshot_index)
+    if later:
+        raise BadInput(f"--restart: {out / 'snapshots'} already holds {', '.join(later)}, which this restart "
+                       f"would overwrite; choose another --out or remove them")
+
+
+def _execute_locked(scene: Scene, params: Parameters, args, runs: list, out: Path, wall0: float,
+                    built0: int) -> int:
+    """The run itself, in an output directory this process holds (:func:`execute`)."""
+    from tisph.numerics import engine as engines
+    from tisph.output.atomic import WriteError, atomic_write_text
+
+    from tisph.apps._gui import STOPPED_BY_USER, LiveView
+    from tisph.apps._progress import ProgressObserver
+
+    formulations = run_formulations(params)
+    restart = getattr(args, "restart_snapshot", None)
+    ctx = RunContext(scene, params, out, runs)
+    # set-up before the first pass: initial state and engines (a new engine compiles during
+    # the initial passes and first step, which the step time then includes)
+    ctx.extra.setdefault("summary", {}).update(
+        startup_seconds=time.perf_counter() - wall0, engines_built=engines.stats.built - built0)
+    if restart is not None:
+        ctx.time = runs[0].sim.time
+        ctx.output_index = last_output_index(params["run.t_end"], params["run.output_dt"], ctx.time)
+    if params["run.frames"] and scene.has_frames:
+        from tisph.output.video import FrameSequence
+
+        if restart is not None:
+            ctx.frames = _resume_frames(out / "frames", ctx.output_index + 1)
+        else:
+            ctx.frames = FrameSequence(out / "frames")
+        ctx.video = Path(args.video) if args.video else out / f"{scene.name}.mp4"
+    try:
+        atomic_write_text(out / "config.toml", params.to_toml())
+    except WriteError as exc:
+        print(f"error: {exc}; nothing was run", file=sys.stderr)
+        return EXIT_OUTPUT
+    progress = ProgressObserver(f"{scene.name} [{','.join(formulations)}]", params["run.t_end"],
+                                params["run.progress_seconds"], quiet=args.quiet, start=wall0)
+    observers = [progress]
+    live = LiveView(ctx, args) if getattr(args, "gui", False) else None
+    if live is not None:
+        observers.append(live)
+    runner = make_runner(ctx, observers, wall_start=wall0)
+    try:
+        # what exists now (the engines' compiled kernels above all) is left out of the cyclic garbage
+        # collector's passes while the run steps: a full pass over it costs tens of milliseconds,
+        # which would land at random in the step times
+        gc.collect()
+        gc.freeze()
+        try:
+            outcome = runner.run()
+        finally:
+            gc.unfreeze()
+        code = 0
+        if outcome == "unstable":
+            print(f"error: {runner.error}", file=sys.stderr)
+            code = EXIT_UNSTABLE
+        elif outcome == "interrupted":
+            print(f"interrupted ({runner.interrupted() or 'SIGINT'}): writing the final snapshot and summary",
+                  file=sys.stderr)
+            code = EXIT_INTERRUPTED
+        elif outcome == "write failed":
+            print(f"error: {runner.error}", file=sys.stderr)
+            code = EXIT_OUTPUT
+        errors = {}
+        for run in runs:
+            try:
+                errors[run.formulation] = scene.evaluate(run, params)
+            except Exception as exc:  # an unstable state may not be evaluable: say so, keep going
+                errors[run.formulation] = {}
+                logging.getLogger(__name__).warning("could not evaluate %s: %s", run.formulation, exc)
+        ctx.extra["errors"] = errors
+        try:
+            ctx.outputs.finish()
+            if scene.finish:
+                scene.finish(ctx)
+            if ctx.frames is not None and len(ctx.frames) > 0 and code == 0 and not runner.interrupted():
+                from tisph.output.video import encode_mp4
+
+                if not args.quiet:
+                    print(f"encoding {len(ctx.frames)} frames to {ctx.video} ...", flush=True)
+                encode_mp4(ctx.frames, ctx.video, fps=params["run.fps"])
+        except WriteError as exc:
+            if code != EXIT_OUTPUT:
+                print(f"error: {exc}", file=sys.stderr)
+                for run in runs:
+                    run.status = f"failed: {exc}"
+            code = EXIT_OUTPUT
+        if runner.interrupted() and code in (0, EXIT_INTERRUPTED):
+            for run in runs:
+                run.status = "interrupted"
+            code = EXIT_INTERRUPTED
+        wall = time.perf_counter() - wall0
+        try:
+            summary = write_summary(ctx, wall)
+        except WriteError as exc:
+            print(f"error: {exc}; {kept_outputs(out)}", file=sys.stderr)
+            return EXIT_OUTPUT
+        if not args.quiet:
+            for form, errs in errors.items():
+                text = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in errs.items())
+                print(f"{scene.name} [{form}] errors: {text}" if text else
+                      f"{scene.name} [{form}]: no error is defined at t = {ctx.runs[0].sim.time:.6g} (summary.json has the rest)")
+            after = f" ({wall - progress.end:.1f} s after the last step: errors, pictures, summary)" \
+                if progress.end is not None else ""
+            print(f"wall time {wall:.2f} s{after}, status {summary['status']}, wrote {out}")
+        runner.release_signals()
+        if live is not None:
+            live.close(hold=getattr(args, "hold", False) and code == 0 and summary["status"] != STOPPED_BY_USER)
+        return code
+    finally:
+        runner.release_signals()  # the previous signal handlers, whatever happened

@@ -1,0 +1,547 @@
+"""Compiled engines, built once per signature and shared by every run of a process.
+
+Taichi compiles a kernel of a ``@ti.data_oriented`` object once per object, and bakes in every
+Python value it reads (a particle count, a box length, gamma).  A :class:`Engine` therefore holds
+the Taichi objects of one kind of run (the particle store, neighbour grid, formulation,
+viscosity, conductivity, integrator and the two driver loops) and reads every quantity that
+changes from run to run from fields: the particle count and box (:class:`ParticleStore`), gamma
+and eta, the viscosity and conductivity coefficients, the time-step factors and the energy floor.
+What it compiles in is its :class:`EngineKey`: the formulation, kernel, dimension and precision
+and the options that change the code.
+
+:func:`acquire` hands a run a free engine of its key with room for its particles, building one
+only when there is none; :func:`release` (called when the run's
+:class:`tisph.numerics.simulation.Simulation` is closed or garbage-collected) makes it free again.  A
+second run of the same scene in a process therefore compiles nothing, and two runs alive at once
+never share an engine.  An engine sized for N particles runs any count up to N with the same
+results bit for bit as one sized exactly (every loop stops at the count; the grid's cell budget
+follows the count, not the capacity).  Across processes Taichi's offline cache
+(:func:`tisph.backend.init`) skips compilation for an engine of the same key and capacity.
+"""
+
+import gc
+import logging
+import time
+from dataclasses import dataclass
+from typing import Callable, Dict, List
+
+import taichi as ti
+
+from tisph import backend
+from tisph.numerics.conductivity import PriceConductivity
+from tisph.numerics.formulations import formulation_class
+from tisph.numerics.integrator import Leapfrog
+from tisph.numerics.kernels import get_kernel
+from tisph.numerics.neighbours import NeighbourGrid
+from tisph.numerics.particles import ParticleStore
+from tisph.numerics.viscosity import MonaghanViscosity
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class EngineKey:
+    """What an engine compiles in: runs with equal keys share compiled kernels."""
+
+    formulation: str
+    kernel: str
+    dim: int
+    precision: str
+    viscous: bool  # alpha > 0
+    curl: bool  # the Balsara switch (2D/3D, viscous)
+    switch: bool  # the Morris & Monaghan time-dependent alpha_i (viscous)
+    conducting: bool  # artificial conductivity on (tisph.numerics.conductivity)
+    h_continuous: bool
+    h_from: str
+    fixed_h: bool
+    guard: bool
+    track_candidates: bool
+    serial: bool  # light loops serial (small runs on the CPU, tisph.backend.serial_loops)
+    gradient: str = "kernel"  # "linear": integral-approach gradients (correction_pass)
+    reconstruct: str = "none"  # "linear": viscosity and conductivity on values reconstructed to pair midpoints
+    conductivity_signal: str = "pressure"  # the conductivity's signal speed (only when conducting)
+
+    @classmethod
+    def of(cls, config, dim: int, n: int, track_candidates: bool = False) -> "EngineKey":
+        """The key of a run of ``config`` (a :class:`tisph.numerics.simulation.SimConfig`) with ``n`` particles."""
+        viscous = config.alpha > 0.0
+        active = backend.active()
+        return cls(formulation=config.formulation, kernel=config.kernel, dim=int(dim),
+                   precision=active.precision if active else "f64", viscous=viscous,
+                   curl=bool(config.balsara) and viscous and dim > 1,
+                   switch=bool(config.alpha_switch) and viscous, conducting=config.conductivity > 0.0,
+                   h_continuous=bool(config.h_continuous), h_from=config.h_from,
+                   fixed_h=bool(config.fixed_h), guard=bool(config.guard),
+                   track_candidates=bool(track_candidates), serial=backend.serial_loops(n),
+                   gradient=config.gradient, reconstruct=config.reconstruct,
+                   conductivity_signal=config.conductivity_signal if config.conductivity > 0.0 else "pressure")
+
+
+@ti.data_oriented
+class Engine:
+    """The Taichi objects and driver loops of one :class:`EngineKey`, for up to ``capacity`` particles.
+
+    Two driver loops, both gathers (each particle i sums its neighbours j into its own fields;
+    no float atomics in physics sums):
+
+    * density pass: y_i = sum_j omega_j Wbar_ij with a Newton proposal for H_i
+      (:meth:`density_pass`; with ``h_continuous`` :meth:`continuous_h` raises each proposal to
+      max_j (H_j - r_ij), docs/energy-form.md);
+    * force pass: the formulation's pair term, artificial viscosity, the Price (2008) artificial
+      conductivity when on (tisph.numerics.conductivity), and the signal velocity (:meth:`force_pass`).
+    """
+
+    def __init__(self, key: EngineKey, capacity: int):
+        self.key = key
+        self.capacity = int(capacity)
+        self.in_use = False
+        form_cls = formulation_class(key.formulation)
+        self.store = st = ParticleStore(self.capacity, key.dim, fields=tuple(f.name for f in form_cls.particle_fields),
+                                        curl=key.curl, alpha=key.switch,
+                                        linear_gradient=key.gradient == "linear",
+                                        reconstruct=key.reconstruct == "linear", phase=key.h_from == "phase")
+        self.kernel = get_kernel(key.kernel, key.dim)
+        # gamma, eta and the coefficients below are placeholders until configure()
+        self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h, h_from=key.h_from,
+                             gradient=key.gradient)
+        self.visc = MonaghanViscosity(st, 1.0, 3.0, key.curl, alpha_min=0.1 if key.switch else None,
+                                      serial=key.serial) if key.viscous else None
+        self.cond = PriceConductivity(st, 1.0, key.conductivity_signal) if key.conducting else None
+        self.integrator = Leapfrog(st, guard=key.guard, serial=key.serial)
+        # every field that outlives a step moves with its particle when the grid reorders them
+        # (the switch's alpha_i included); the rest are recomputed from these every step
+        persistent = (st.u, st.up, st.m, st.h, st.h_prev) + tuple(f for f in (st.alpha, st.kappa) if f is not None)
+        self.grid = NeighbourGrid(st, track_candidates=key.track_candidates, serial=key.serial,
+                                  carry=((st.x, st.v, st.vp), persistent, (st.ids,)))
+        self._h_active = ti.field(ti.i8, self.capacity)  # H still moving in the current h iteration
+        self.serial_pairs = backend.one_thread()  # the pair loops too, when there is one thread
+        self._shared: Dict[str, object] = {}
+        self._build_loops()
+
+    def configure(self, config, state, u_floor: float) -> None:
+        """Load ``state`` and set every run-time constant of ``config`` for a new run."""
+        self.store.load(state)
+        self.grid.reset()
+        self.grid.cell_fraction = float(config.cell_fraction)
+        self.form.configure(config.gamma, config.eta)
+        if self.visc is not None:
+            self.visc.configure(config.alpha, config.beta, config.alpha_min if self.key.switch else None,
+                                config.alpha_decay)
+            self.visc.reset()
+        if self.cond is not None:
+            self.cond.configure(config.conductivity)
+        self.integrator.configure(cfl=config.cfl, acc_cfl=config.acc_cfl, u_floor=u_floor)
+        self.store.set_constants(beta=config.beta,  # the signal velocity's (also without viscosity)
+                                 reconstruct_shock=config.reconstruct_shock)
+
+    def shared(self, name: str, build: Callable[[], object]):
+        """A helper object compiled against this engine's fields (e.g. a renderer), built once."""
+        if name not in self._shared:
+            self._shared[name] = build()
+        return self._shared[name]
+
+    # -- pair loops ---------------------------------------------------------------------------
+    def _build_loops(self) -> None:
+        form, visc, cond = self.form, self.visc, self.cond
+        st = self.store
+        d = self.key.dim
+        viscous = self.key.viscous
+        conducting = cond is not None
+
+        @ti.func
+        def add(a, b):
+            return a + b
+
+        @ti.func
+        def force_reduce(a, b):
+            out = a + b
+            out[d + 1] = ti.max(a[d + 1], b[d + 1])
+            return out
+
+        @ti.func
+        def force_body(i, j, dx, r):
+            out = ti.Vector([0.0] * (d + 2))
+            if r > 0.0:
+                gi = form.support_gradient(i, dx, r)
+                gj = form.support_gradient(j, dx, r)
+                grad = 0.5 * (gi + gj)  # grad_i Wbar_ij
+                fij = form.force_pair(i, j, dx, r, gi, gj)
+                for k in ti.static(range(d + 1)):
+                    out[k] = fij[k]
+                c_i = st.cs[i]
+                c_j = st.cs[j]
+                w = (st.vp[i] - st.vp[j]).dot(dx) * (1.0 / r)
+                w_neg = ti.min(w, 0.0)
+                out[d + 1] = c_i + c_j - st.constant("beta") * w_neg
+                kept = 1.0
+                if ti.static(reconstruct):
+                    kept = shock_factor(i, j)
+                if ti.static(viscous):
+                    w_visc = w
+                    if ti.static(reconstruct):
+                        w_visc = w - 0.5 * kept * limited_sum(project(st.gradv[i], dx, r), project(st.gradv[j], dx, r))
+                    if w_visc < 0.0:
+                        vij = visc.pair(i, j, dx, r, grad, c_i, c_j, w_visc)
+                        for k in ti.static(range(d + 1)):
+                            out[k] += vij[k]
+                if ti.static(conducting):
+                    du = st.up[i] - st.up[j]
+                    if ti.static(reconstruct):
+                        du -= 0.5 * kept * limited_sum(st.gradu[i].dot(dx), st.gradu[j].dot(dx))
+                    out[d] += cond.pair(i, j, dx, r, grad, du)
+            return out
+
+        @ti.func
+        def larger(a, b):
+            return ti.max(a, b)
+
+        @ti.func
+        def continuous_support(i, j, dx, r):
+            return st.h_next[j] - r
+
+        kernel = self.kernel
+        reconstruct = self.key.reconstruct == "linear"
+
+        @ti.func
+        def project(gradient, dx, r):
+            """(grad v . x_ij) . x_ij / r: the change of the pair's radial velocity over x_ij."""
+            change = 0.0
+            for a in ti.static(range(d)):
+                row = 0.0
+                for b in ti.static(range(d)):
+                    row += gradient[a * d + b] * dx[b]
+                change += row * dx[a]
+            return change / r
+
+        @ti.func
+        def limited_sum(s_i, s_j):
+            """Phi (s_i + s_j) with the van Leer (1974) limiter Phi = 4 q / (1 + q)^2, q = s_i / s_j
+            (0 where the two slopes disagree in sign): the slopes' share of the jump between the
+            particles that the reconstruction removes (Frontiere, Raskin & Owen 2017, sec. 2.3).
+            Written as 4 s_i s_j / (s_i + s_j), the same number with one division."""
+            result = 0.0
+            if s_i * s_j > 0.0:
+                result = 4.0 * s_i * s_j / (s_i + s_j)
+            return result
+
+        @ti.func
+        def shock_factor(i, j):
+            """The share of the reconstruction a pair keeps: 1 while the shock indicator s of
+            every particle within the two supports (``store.shock_near``, :meth:`shock_pass`) stays
+            below the threshold k (``sph.reconstruct_shock``), falling linearly to 0 at 2k.  In and
+            next to a shock the viscosity then acts on the particles' own velocities as without
+            reconstruction, which keeps the shock's jump, position and post-shock damping; in
+            smooth or shearing flow s is far below k and the reconstruction removes the viscosity.
+            The factor is symmetric in i and j, so the pair terms stay antisymmetric."""
+            k = st.constant("reconstruct_shock")
+            s = ti.max(st.shock_near[i], st.shock_near[j])
+            return ti.min(ti.max(2.0 - s / k, 0.0), 1.0)
+
+        @ti.func
+        def shock_pair(i, j, dx, r):
+            out = 0.0
+            if r < st.h[i]:
+                out = st.shock[j]
+            return out
+
+        @ti.func
+        def moment_slope_pair(i, j, dx, r):
+            """One term of tau_i (:func:`moment_pair`) and of the slopes' two sums as moments
+            V_j (f_j - f_i) x_ji W(r, H_i), f = v, u, which C_i turns into the integral approach's
+            sum_j V_j (f_j - f_i) G_ij once tau_i is summed.  Layout: tau (d*d), then the moments
+            of v (d*d) and of u (d)."""
+            s = ti.static(d * d)
+            out = ti.Vector([0.0] * (2 * d * d + d))
+            if 0.0 < r < st.h[i]:
+                w = kernel.w(r, st.h[i]) * (st.m[j] / st.rho[j])
+                dv = st.vp[j] - st.vp[i]
+                du = st.up[j] - st.up[i]
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        out[a * d + b] = w * dx[a] * dx[b]
+                        out[s + a * d + b] = -w * dv[a] * dx[b]
+                    out[s + s + a] = -w * du * dx[a]
+            return out
+
+        @ti.func
+        def kernel_slope_pair(i, j, dx, r):
+            """V_j (v_j - v_i) (x) grad_i W(r, H_i) and V_j (u_j - u_i) grad_i W(r, H_i): the slopes
+            with the kernel's gradient, for a particle whose tau_i cannot be inverted."""
+            out = ti.Vector([0.0] * (d * d + d))
+            if 0.0 < r < st.h[i]:
+                g = (kernel.dw_dr(r, st.h[i]) / r * (st.m[j] / st.rho[j])) * dx
+                dv = st.vp[j] - st.vp[i]
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        out[a * d + b] = dv[a] * g[b]
+                    out[d * d + a] = (st.up[j] - st.up[i]) * g[a]
+            return out
+
+        @ti.func
+        def moment_pair(i, j, dx, r):
+            """V_j x_ji x_ji^T W(r, H_i): one term of the integral approach's matrix tau_i."""
+            out = ti.Vector([0.0] * (d * d))
+            if 0.0 < r < st.h[i]:
+                w = kernel.w(r, st.h[i]) * st.m[j] / st.rho[j]
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        out[a * d + b] = w * dx[a] * dx[b]
+            return out
+
+        if self.key.gradient == "linear" or reconstruct:
+            self._moment_gather = self.grid.make_gather(moment_pair, add, own_support=True)
+        if reconstruct:
+            self._moment_slope_gather = self.grid.make_gather(moment_slope_pair, add, own_support=True)
+            self._kernel_slope_gather = self.grid.make_gather(kernel_slope_pair, add, own_support=True)
+            self._shock_gather = self.grid.make_gather(shock_pair, larger, own_support=True)
+        if self.key.h_continuous:
+            self._continuity_gather = self.grid.make_gather(continuous_support, larger)
+        self._density_gather = self.grid.make_gather(form.density_pair, add, own_support=form.own_support_density)
+        self._force_gather = self.grid.make_gather(force_body, force_reduce)
+
+    @ti.kernel
+    def density_pass(self, update_h: ti.i32, only_active: ti.i32, h_tol: ti.f64) -> (ti.f64, ti.f64, ti.i32):
+        """One gather of the density sums; returns (max |H_new/H - 1|, max H, particles summed).
+
+        With ``update_h`` each particle proposes a new H (Newton step, kept in ``store.h_next``
+        as the next step's first guess); a particle whose proposal differs from H by ``h_tol`` or
+        more is marked active and its proposal goes to ``store.scratch``, the others keep H there
+        (the caller accepts scratch as H, so every particle of this pass sees the same H_j).
+        With ``only_active`` just the active particles are summed again.
+        """
+        st = self.store
+        form = self.form
+        width = ti.static(form.density_width)
+        residual = 0.0
+        hmax = 0.0
+        summed = 0
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            ti.atomic_max(hmax, ti.cast(st.h[i], ti.f64))
+            if only_active and self._h_active[i] == 0:
+                continue
+            summed += 1
+            tot = self._density_gather(i, ti.Vector([0.0] * width))
+            y = tot[0]
+            form.finish_density(i, tot)
+            st.divv[i] = tot[2] / y
+            if ti.static(form.ncurl == 1):
+                st.curl[i] = ti.abs(tot[3]) / y
+            elif ti.static(form.ncurl == 3):
+                st.curl[i] = ti.sqrt(tot[3] ** 2 + tot[4] ** 2 + tot[5] ** 2) / y
+            c_i = form.sound_speed(i)
+            st.cs[i] = c_i
+            if ti.static(st.has_curl):
+                st.balsara[i] = self.visc.balsara_factor(i, c_i)
+            st.ngb[i] = ti.cast(tot[width - 1], ti.i32)
+            if update_h:
+                Hnew = form.newton_support(i, y, tot[1])
+                change = ti.cast(ti.abs(Hnew / st.h[i] - 1.0), ti.f64)
+                st.h_next[i] = Hnew
+                st.scratch[i] = st.h[i]
+                self._h_active[i] = ti.cast(0, ti.i8)
+                if change >= h_tol:
+                    st.scratch[i] = Hnew
+                    self._h_active[i] = ti.cast(1, ti.i8)
+                ti.atomic_max(residual, change)
+            else:
+                # fixed H, or the pass after an iteration that did not converge: the next step
+                # starts from this H, not from a proposal that failed
+                st.h_next[i] = st.h[i]
+        return residual, hmax, summed
+
+    @ti.kernel
+    def continuous_h(self) -> ti.f64:
+        """Raise every proposal H_i to max_j (H_j - r_ij) over its neighbours; returns max |H_new/H - 1|.
+
+        With |grad H| <= 1 the support of a particle next to a wider one reaches across the
+        contact, so its sums sample both sides (docs/energy-form.md).  One sweep is the whole
+        envelope: a j with H_j - r_ij > 0 has r_ij < H_j, so every pair that could raise H_i
+        is visited, and by the triangle inequality no chain of neighbours raises it further.
+        """
+        st = self.store
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            st.scratch[i] = ti.max(st.h_next[i], self._continuity_gather(i, ti.cast(0.0, st.real)))
+        residual = 0.0
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            st.h_next[i] = st.scratch[i]
+            ti.atomic_max(residual, ti.cast(ti.abs(st.scratch[i] / st.h[i] - 1.0), ti.f64))
+        return residual
+
+    @ti.kernel
+    def correction_pass(self, max_condition: ti.f64) -> ti.i32:
+        """The integral approach's correction matrices C_i = tau_i^-1, tau_i = sum_j V_j x_ji x_ji^T
+        W(r_ij, H_i) with V_j = m_j / rho_j of the density pass just done (Garcia-Senz, Cabezon &
+        Escartin 2012, eq. 8); returns the particles whose tau_i is singular or whose condition
+        number ||tau|| ||tau^-1|| / d (Frobenius norms) exceeds ``max_condition``: they keep the
+        kernel gradient this step."""
+        st = self.store
+        d = ti.static(self.key.dim)
+        fallbacks = 0
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            tot = self._moment_gather(i, ti.Vector([0.0] * (d * d)))
+            fallbacks += 1 - self._invert(i, tot, max_condition)
+        return fallbacks
+
+    @ti.func
+    def _invert(self, i, tot, max_condition):
+        """C_i from tau_i (the first d*d entries of ``tot``, row-major) into ``store.corr``; returns
+        ``store.corr_ok[i]``: 1, or 0 where tau_i is singular or too badly conditioned."""
+        st = self.store
+        d = ti.static(self.key.dim)
+        tau = ti.Matrix([[tot[a * d + b] for b in ti.static(range(d))] for a in ti.static(range(d))])
+        det = tau.determinant()
+        ok = 0
+        c = ti.Vector([0.0] * (d * d))
+        if det > 0.0:
+            inv = tau.inverse()
+            norm = ti.sqrt((tau * tau).sum())
+            norm_inv = ti.sqrt((inv * inv).sum())
+            if norm * norm_inv <= max_condition * d:
+                ok = 1
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        c[a * d + b] = inv[a, b]
+        st.corr[i] = c
+        st.corr_ok[i] = ti.cast(ok, ti.i8)
+        return ok
+
+    @ti.kernel
+    def correction_slope_pass(self, max_condition: ti.f64) -> ti.i32:
+        """:meth:`correction_pass` and, in the same gather, the slopes of the reconstruction,
+        grad v_i and grad u_i = sum_j V_j (f_j - f_i) G_ij with the integral approach's G_ij =
+        C_i x_ji W(r_ij, H_i) (exact for linear fields; the kernel's gradient where C_i falls
+        back, in a second gather for those few particles), summed as the moments of
+        :func:`moment_slope_pair` and multiplied by C_i once it is known; returns the fallbacks.  From grad v_i the shock indicator
+
+            s_i = max(0, -div v_i) H_i / c_i * B_i,   B_i = |div v_i|_- / (|div v_i|_- + |curl v_i|)
+
+        a compression indicator, the compression rate per sound crossing of the support (Cullen &
+        Dehnen 2010, MNRAS 408, 669, instead use the time derivative of div v), weighted by
+        Balsara's (1995, J. Comput. Phys. 121, 357) share of compression in the
+        velocity gradient, so that compression noise inside a shear layer does not count as a
+        shock (B = 1 in 1D)."""
+        st = self.store
+        d = ti.static(self.key.dim)
+        s0 = ti.static(d * d)
+        fallbacks = 0
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            tot = self._moment_slope_gather(i, ti.Vector([0.0] * (2 * d * d + d)))
+            ok = self._invert(i, tot, max_condition)
+            fallbacks += 1 - ok
+            gv = ti.Vector([0.0] * (d * d))
+            gu = ti.Vector([0.0] * d)
+            if ok == 1:
+                c = st.corr[i]
+                for a in ti.static(range(d)):
+                    for b in ti.static(range(d)):
+                        gv[a * d + b] = 0.0
+                        for e in ti.static(range(d)):
+                            gv[a * d + b] += c[b * d + e] * tot[s0 + a * d + e]
+                    for e in ti.static(range(d)):
+                        gu[a] += c[a * d + e] * tot[s0 + s0 + e]
+            else:
+                kernel_slopes = self._kernel_slope_gather(i, ti.Vector([0.0] * (d * d + d)))
+                for k in ti.static(range(d * d)):
+                    gv[k] = kernel_slopes[k]
+                for k in ti.static(range(d)):
+                    gu[k] = kernel_slopes[d * d + k]
+            st.gradv[i] = gv
+            st.gradu[i] = gu
+            divergence = 0.0
+            for k in ti.static(range(d)):
+                divergence += gv[k * d + k]
+            rotation = 0.0  # |curl v| from the antisymmetric part of gv[a * d + b] = dv_a / dx_b
+            if ti.static(d == 2):
+                rotation = ti.abs(gv[2] - gv[1])
+            elif ti.static(d == 3):
+                rotation = ti.sqrt((gv[7] - gv[5]) ** 2 + (gv[2] - gv[6]) ** 2 + (gv[3] - gv[1]) ** 2)
+            compression = ti.max(-divergence, 0.0)
+            s = 0.0
+            if compression > 0.0:  # (0, not 0/0, in a gas at rest with c = 0)
+                s = compression * st.h[i] / st.cs[i] * (compression / (compression + rotation))
+            st.shock[i] = s
+        return fallbacks
+
+    @ti.kernel
+    def shock_pass(self):
+        """``store.shock_near``: the largest shock indicator within each particle's support, so
+        that a pair next to a shock, where the flow already expands again, keeps the plain
+        viscosity that damps the post-shock noise (:meth:`correction_slope_pass` first)."""
+        st = self.store
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            st.shock_near[i] = self._shock_gather(i, st.shock[i])
+
+    @ti.kernel
+    def force_pass(self):
+        st = self.store
+        d = ti.static(self.key.dim)
+        ti.loop_config(serialize=self.serial_pairs)
+        for i in range(st.size()):
+            tot = self._force_gather(i, ti.Vector([0.0] * (d + 2)))
+            a = ti.Vector([0.0] * d)
+            for k in ti.static(range(d)):
+                a[k] = tot[k]
+            st.acc[i] = a
+            st.udot[i] = tot[d]
+            st.vsig[i] = ti.max(tot[d + 1], 2.0 * st.cs[i])
+
+
+MIN_CAPACITY = 4096
+"""Particles a new engine holds at least: every small run (the tests, the tiny rungs of a ladder,
+a quick look at a scene) of one key then shares one engine, and, since Taichi's offline cache
+keys a kernel by its fields' sizes too, one cache entry across processes.  Larger runs get an
+engine of exactly their size (about 1 MB of fields per 4096 particles in 2D at f64)."""
+
+
+@dataclass
+class PoolStats:
+    """Engines built (each one a compilation, or an offline-cache load) and runs served."""
+
+    built: int = 0
+    reused: int = 0
+    build_seconds: float = 0.0
+
+
+_engines: Dict[EngineKey, List[Engine]] = {}
+stats = PoolStats()
+"""Counters of this process's engine pool (tests assert on ``built``)."""
+
+
+def _free(key: EngineKey, n: int):
+    fitting = [e for e in _engines.get(key, ()) if not e.in_use and e.capacity >= n]
+    return min(fitting, key=lambda e: e.capacity) if fitting else None
+
+
+def acquire(key: EngineKey, n: int, capacity: int = 0) -> Engine:
+    """A free engine of ``key`` with room for ``n`` particles, marked in use; built if none is free.
+
+    A new engine holds ``max(n, capacity, MIN_CAPACITY)`` particles: pass the largest count of a
+    series of runs (a convergence ladder) as ``capacity`` so that every run of the series fits the
+    first engine.
+    """
+    engine = _free(key, n)
+    if engine is None and any(e.in_use for e in _engines.get(key, ())):
+        gc.collect()  # a finished run caught in a reference cycle still holds its engine
+        engine = _free(key, n)
+    if engine is None:
+        t0 = time.perf_counter()
+        engine = Engine(key, max(int(n), int(capacity), MIN_CAPACITY))
+        _engines.setdefault(key, []).append(engine)
+        stats.built += 1
+        stats.build_seconds += time.perf_counter() - t0
+        log.info("engine %d built (its kernels compile on first use) for %s, capacity %d", stats.built, key, engine.capacity)
+    else:
+        stats.reused += 1
+    engine.in_use = True
+    return engine
+
+
+def release(engine: Engine) -> None:
+    """Make ``engine`` free for the next run of its key."""
+    engine.in_use = False

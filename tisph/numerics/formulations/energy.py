@@ -1,0 +1,93 @@
+"""Energy form SPH with a Lagrangian force: ``--formulation energy``, the energy form the apps use.
+
+The seed's volume element V_i = U_i / q_i and pressure P_i = (gamma - 1) q_i (Makino 2010, eqs.
+11, 12, 16), with the equations of motion derived from a Lagrangian in which H_i follows the
+particle number density: pressure-energy SPH, Hopkins 2013 (MNRAS 428, 2840, sec. 2.2.2), the
+equations of SWIFT's PressureEnergy scheme (whose sound speed sqrt(gamma Pbar / rho) and guard on
+the grad-h term differ: docs/physics.md).  Why this and not
+the seed's literal equations (:mod:`.energy_seed`): docs/energy-form.md.
+
+Hopkins' general formalism with x_i = (gamma-1) m_i u_i (volume weight) and x~_i = 1: the
+smoothing length follows the particle number density, the pressure is smoothed directly,
+
+    n_i   = sum_j x~_j W(r_ij, H_i),       H_i = 2 eta n_i^(-1/d)
+    Pbar_i = (gamma-1) q_i,   q_i = sum_j m_j u_j W(r_ij, H_i)
+    rho_i = sum_j m_j W(r_ij, H_i)          (not eq. 17: viscosity, conductivity, gradient volumes,
+                                             output, images)
+
+and, with P-bar written through q,
+
+    f_ij    = 1 - a_i x~_j / (m_j u_j),   a_i = (H_i / (d n_i)) (dq_i/dH_i) [1 + (H_i / (d n_i)) dn_i/dH_i]^-1
+              (the bracket floored at OMEGA_MIN = 0.1)
+    dv_i/dt = - sum_j (gamma-1) m_j u_j u_i [f_ij / q_i grad_i W(r_ij, H_i) + f_ji / q_j grad_i W(r_ij, H_j)]
+    du_i/dt =   sum_j (gamma-1) m_j u_j u_i f_ij / q_i  v_ij . grad_i W(r_ij, H_i)
+
+with x~_j = 1, or with ``h_from = phase`` x~_j = 1 / kappa_j, a weight each particle carries
+(Hopkins' formalism holds for any such x~, his sec. 2.1; tisph.numerics.phase).
+(SWIFT's (gamma-1)^2 / Pbar_i is (gamma-1) / q_i.)  Momentum is conserved pairwise and total
+energy exactly in continuous time for any f_ij, since the same f_ij appears in both.  a_i lives
+in ``store.gradh``.  f_ij grows without bound as u_j -> 0 next to a hot particle: the known weak
+spot of pressure-energy SPH at strong contrasts of u.
+"""
+from __future__ import annotations
+
+import taichi as ti
+
+from tisph.numerics.formulations.base import ENERGY_DENSITY, GatherFormulation
+
+
+@ti.data_oriented
+class EnergySPH(GatherFormulation):
+    name = "energy"
+    description = "Energy form SPH (Makino 2010) with grad-h terms: pressure-energy SPH, Hopkins 2013"
+    particle_fields = (ENERGY_DENSITY, GatherFormulation.GRADH)
+    supports_phase = True
+    n_extra = 3  # q, dq/dH, rho
+
+    @ti.func
+    def volume_weight(self, j):
+        """x~_j of the sum that sets H: 1, or 1 / kappa_j with phase weights (tisph.numerics.phase)."""
+        w = 1.0
+        if ti.static(self.phase_h):
+            w = 1.0 / self.store.kappa[j]
+        return w
+
+    @ti.func
+    def target_weight(self, i):
+        return 1.0
+
+    @ti.func
+    def extra_pair(self, i, j, w, dwdh):
+        st = self.store
+        U = st.m[j] * st.up[j]
+        return ti.Vector([U * w, U * dwdh, st.m[j] * w])
+
+    @ti.func
+    def finish_density(self, i, tot):
+        st = self.store
+        n = tot[0]
+        k = ti.static(self.extra_offset)
+        q = tot[k]
+        st.q[i] = q
+        st.P[i] = self.gamma_minus_1() * q
+        st.rho[i] = tot[k + 2]
+        a = 0.0
+        if ti.static(not self.fixed_h):
+            H = st.h[i]
+            a = H / (ti.static(float(self.dim)) * n) * tot[k + 1] / self.omega(H, n, tot[1])
+        st.gradh[i] = a
+
+    @ti.func
+    def force_pair(self, i, j, dx, r, gi, gj):
+        st = self.store
+        gm1 = self.gamma_minus_1()
+        ui = st.up[i]
+        uj = st.up[j]
+        f_ij = 1.0 - st.gradh[i] * self.volume_weight(j) / (st.m[j] * uj)
+        f_ji = 1.0 - st.gradh[j] * self.volume_weight(i) / (st.m[i] * ui)
+        out = ti.Vector([0.0] * (self.dim + 1))
+        a = -gm1 * st.m[j] * uj * ui * (f_ij / st.q[i] * gi + f_ji / st.q[j] * gj)
+        for k in ti.static(range(self.dim)):
+            out[k] = a[k]
+        out[self.dim] = gm1 * st.m[j] * uj * ui * f_ij / st.q[i] * (st.vp[i] - st.vp[j]).dot(gi)
+        return out

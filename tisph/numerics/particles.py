@@ -1,0 +1,261 @@
+"""Particle store: Taichi fields in struct-of-arrays layout, only the fields a run needs.
+
+A store holds up to ``capacity`` particles (default: exactly ``n``) of dimension ``dim``; the
+kernels loop over the first :attr:`ParticleStore.n` of them, a count kept in a field, so one
+store and the kernels compiled for it serve runs of any size up to its capacity
+(:mod:`tisph.numerics.engine`).  The periodic box is a field too, for the same reason.  Optional fields
+are allocated only when the run needs them:
+
+* ``curl`` and ``balsara`` only when the Balsara (1995) switch is on (2D/3D);
+* ``alpha`` (per-particle viscosity parameter) only with the Morris & Monaghan (1997) switch;
+* ``corr`` and ``corr_ok`` (the correction matrix of linearly exact gradients) only with
+  ``sph.gradient = linear`` or ``sph.reconstruct = linear``, ``gradv`` and ``gradu`` (the slopes
+  of the reconstruction) and ``shock`` and ``shock_near`` (its shock indicator) only with the
+  latter;
+* ``kappa`` (the phase weights of tisph.numerics.phase) only with ``sph.h_from = phase``;
+* the formulation's own fields, as it declares them (``fields``: ``q`` for the energy forms,
+  ``gradh`` for the grad-h forms; tisph.numerics.formulations.base.ParticleField).
+"""
+
+import numpy as np
+import taichi as ti
+
+from tisph import backend
+from tisph.numerics.state import ParticleState
+
+
+CONSTANTS = ("gamma_minus_1", "gamma_gamma_minus_1", "support_target", "cfl", "acc_cfl", "u_floor",
+             "alpha", "beta", "alpha_min", "alpha_decay", "alpha_u", "reconstruct_shock")
+"""The run's scalar parameters the kernels read (gamma - 1, gamma (gamma - 1), (2 eta)^d, the
+time-step factors, the energy floor, the viscosity and conductivity coefficients and the
+reconstruction's shock threshold): one field, so
+a new run sets them without recompiling anything (tisph.numerics.engine)."""
+_CONSTANT_SLOT = {name: k for k, name in enumerate(CONSTANTS)}
+_INT_TYPES = (ti.i8, ti.i32, ti.i64)
+_TYPE_BYTES = {ti.f64: 8, ti.f32: 4, ti.i64: 8, ti.i32: 4, ti.i8: 1, ti.u64: 8, ti.u32: 4, ti.u8: 1}
+
+
+def field_bytes(field) -> int:
+    """Bytes of one Taichi field: entries x components x the size of its element type."""
+    entries = int(np.prod(field.shape)) if field.shape else 1
+    components = field.n * field.m if isinstance(field, ti.MatrixField) else 1
+    return entries * components * _TYPE_BYTES[field.dtype]
+_HOST_TYPES = {ti.f64: np.float64, ti.f32: np.float32}
+
+
+@ti.data_oriented
+class ParticleStore:
+    """Per-particle fields.
+
+    Always present: x, v (velocity at the last kick), vp (velocity predicted to the current
+    time), acc, u (specific energy at the last kick), up (predicted), udot, m, h (support radius),
+    rho, P, divv, vsig, cs (sound speed), ids, h_next (the last Newton proposal for h, the next
+    step's first guess), h_prev (the previous step's h_next, 0 while there is none, from which
+    the next guess is extrapolated) and a scratch field for the h iteration.
+    """
+
+    def __init__(self, n: int, dim: int, *, fields: tuple = (), curl: bool = False, alpha: bool = False,
+                 linear_gradient: bool = False, reconstruct: bool = False, phase: bool = False, capacity: int = 0):
+        if n <= 0:
+            raise ValueError(f"a store needs at least one particle, got {n}")
+        if dim not in (1, 2, 3):
+            raise ValueError(f"dimension must be 1, 2 or 3, got {dim}")
+        real = backend.real()
+        self.dim = dim
+        self.real = real
+        self.capacity = n = max(int(n), int(capacity))
+        self._n = n
+        self.count = ti.field(ti.i32, ())  # particles in use: the kernels' loop bound
+        self.box_length = ti.Vector.field(dim, real, ())  # periodic box edge lengths
+        self.box = (1.0,) * dim
+        self.constants = ti.field(real, len(CONSTANTS))
+        self._constants = np.zeros(len(CONSTANTS))
+        self._transfers = {}  # names -> (kernel, layout, real columns, int columns)
+        vec = ti.types.vector(dim, real)
+        self.x = ti.Vector.field(dim, real, n)
+        self.v = ti.Vector.field(dim, real, n)
+        self.vp = ti.Vector.field(dim, real, n)
+        self.acc = ti.Vector.field(dim, real, n)
+        self.u = ti.field(real, n)
+        self.up = ti.field(real, n)
+        self.udot = ti.field(real, n)
+        self.m = ti.field(real, n)
+        self.h = ti.field(real, n)
+        self.rho = ti.field(real, n)
+        self.P = ti.field(real, n)
+        self.divv = ti.field(real, n)
+        self.vsig = ti.field(real, n)
+        self.cs = ti.field(real, n)  # sound speed of the predicted u, set by the density pass
+        self.ngb = ti.field(ti.i32, n)
+        self.ids = ti.field(ti.i64, n)
+        self.scratch = ti.field(real, n)
+        self.h_next = ti.field(real, n)  # the last density pass's Newton proposal for h
+        self.h_prev = ti.field(real, n)  # the previous step's h_next (0: no history yet)
+        self.has_curl = curl
+        self.curl = ti.field(real, n) if curl else None
+        self.balsara = ti.field(real, n) if curl else None
+        self.alpha = ti.field(real, n) if alpha else None
+        # phase weights kappa_i (sph.h_from = phase, tisph.numerics.phase): 1 until the first density pass sets them
+        self.kappa = ti.field(real, n) if phase else None
+        # the integral-approach correction matrix C_i (d x d, row-major) and whether it is usable
+        self.corr = ti.Vector.field(dim * dim, real, n) if linear_gradient or reconstruct else None
+        self.corr_ok = ti.field(ti.i8, n) if linear_gradient or reconstruct else None
+        # slopes for the reconstruction to pair midpoints: grad v (row-major d x d) and grad u
+        self.gradv = ti.Vector.field(dim * dim, real, n) if reconstruct else None
+        self.gradu = ti.Vector.field(dim, real, n) if reconstruct else None
+        # the reconstruction's shock indicator: each particle's own, and the largest within its support
+        self.shock = ti.field(real, n) if reconstruct else None
+        self.shock_near = ti.field(real, n) if reconstruct else None
+        # the formulation's own per-particle fields (tisph.numerics.formulations.base.ParticleField)
+        self.extra_fields = tuple(fields)
+        for name in self.extra_fields:
+            if hasattr(self, name):
+                raise ValueError(f"a formulation's field {name!r} clashes with a store field")
+            setattr(self, name, ti.field(real, n))
+        self._vec_type = vec
+
+    @property
+    def n(self) -> int:
+        """The number of particles in use (at most :attr:`capacity`)."""
+        return self._n
+
+    @ti.func
+    def size(self):
+        """The number of particles in use, inside a kernel."""
+        return self.count[None]
+
+    @ti.func
+    def constant(self, name: ti.template()):
+        """The run constant ``name`` (one of :data:`CONSTANTS`), inside a kernel."""
+        return self.constants[ti.static(_CONSTANT_SLOT[name])]
+
+    def set_constants(self, **values) -> None:
+        """Set run constants by name (the others keep their values)."""
+        for name, value in values.items():
+            self._constants[_CONSTANT_SLOT[name]] = float(value)
+        self.constants.from_numpy(self._constants.astype(_HOST_TYPES[self.real]))
+
+    @ti.kernel
+    def _set_extent(self, n: ti.i32, box: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+        self.count[None] = n
+        for k in ti.static(range(self.dim)):
+            self.box_length[None][k] = ti.cast(box[k], self.real)
+
+    def resize(self, n: int, box) -> None:
+        """Use the first ``n`` particle slots, in the periodic box ``box`` (one length per axis)."""
+        n = int(n)
+        if not 0 < n <= self.capacity:
+            raise ValueError(f"a store of capacity {self.capacity} cannot hold {n} particles")
+        box = tuple(float(b) for b in box)
+        if len(box) != self.dim or min(box) <= 0:
+            raise ValueError(f"box {list(box)} does not fit a {self.dim}D store")
+        self._n = n
+        self.box = box
+        self._set_extent(n, np.array(box, dtype=np.float64))
+
+    # -- host transfer ------------------------------------------------------------------
+    def _transfer(self, names: tuple, outward: bool):
+        """A kernel copying the fields ``names`` (the present ones) between the store and two host
+        arrays, reals (float64) and integers (int64), column by column; built once per set of
+        names and direction (one kernel instead of one Taichi copy kernel per field)."""
+        key = (names, outward)
+        if key in self._transfers:
+            return self._transfers[key]
+        layout, reals, ints = [], 0, 0
+        for name in names:
+            f = getattr(self, name, None)
+            if f is None:
+                continue
+            if isinstance(f, ti.MatrixField):
+                layout.append((name, f, 0, reals, f.n))
+                reals += f.n
+            elif f.dtype in _INT_TYPES:
+                layout.append((name, f, 2, ints, 1))
+                ints += 1
+            else:
+                layout.append((name, f, 1, reals, 1))
+                reals += 1
+        store = self
+
+        @ti.kernel
+        def copy(real_cols: ti.types.ndarray(dtype=ti.f64, ndim=2), int_cols: ti.types.ndarray(dtype=ti.i64, ndim=2)):
+            for i in range(store.count[None]):
+                for _, f, kind, col, width in ti.static(layout):
+                    if ti.static(kind == 0):
+                        for k in ti.static(range(width)):
+                            if ti.static(outward):
+                                real_cols[i, col + k] = ti.cast(f[i][k], ti.f64)
+                            else:
+                                f[i][k] = ti.cast(real_cols[i, col + k], store.real)
+                    elif ti.static(kind == 1):
+                        if ti.static(outward):
+                            real_cols[i, col] = ti.cast(f[i], ti.f64)
+                        else:
+                            f[i] = ti.cast(real_cols[i, col], store.real)
+                    else:
+                        if ti.static(outward):
+                            int_cols[i, col] = ti.cast(f[i], ti.i64)
+                        else:
+                            f[i] = ti.cast(int_cols[i, col], f.dtype)
+
+        self._transfers[key] = (copy, layout, reals, ints)
+        return self._transfers[key]
+
+    def write(self, values: dict) -> None:
+        """Set the first ``n`` entries of the named fields from host arrays, shape (n,) or (n, d)."""
+        copy, layout, reals, ints = self._transfer(tuple(values), outward=False)
+        real_cols = np.zeros((self._n, max(reals, 1)))
+        int_cols = np.zeros((self._n, max(ints, 1)), dtype=np.int64)
+        for name, f, kind, col, width in layout:
+            a = np.asarray(values[name])
+            shape = (self._n, width) if kind == 0 else (self._n,)
+            if a.shape != shape:
+                raise ValueError(f"field {name!r} takes shape {shape}, got {a.shape}")
+            if kind == 2:
+                int_cols[:, col] = a
+            else:
+                real_cols[:, col:col + width] = a.reshape(self._n, width)
+        copy(real_cols, int_cols)
+
+    def put(self, name: str, values) -> None:
+        """Set the first ``n`` entries of field ``name`` from a host array (cast to its type)."""
+        if getattr(self, name, None) is None:
+            raise ValueError(f"this store has no field {name!r}")
+        self.write({name: values})
+
+    def load(self, state: ParticleState) -> None:
+        """Copy a host state into the fields (velocities and energies taken as synchronised)."""
+        if state.n > self.capacity or state.dim != self.dim:
+            raise ValueError(f"state has {state.n} particles in {state.dim}D, store holds up to "
+                             f"{self.capacity} in {self.dim}D")
+        self.resize(state.n, state.box if state.box is not None else self.box)
+        zeros = np.zeros(self._n)
+        self.write({"x": state.x, "v": state.v, "vp": state.v, "u": state.u, "up": state.u, "m": state.m,
+                    "h": state.h, "ids": state.ids, "udot": zeros, "acc": np.zeros((self._n, self.dim)),
+                    "divv": zeros, "h_next": state.h, "h_prev": zeros})
+        if self.kappa is not None:
+            self.write({"kappa": np.ones(self._n)})
+
+    def arrays(self, names) -> dict:
+        """The named fields as float64/int64 numpy arrays in the store's current (cell) order
+        (vectors with shape (n, d)); names of fields this store lacks are left out."""
+        copy, layout, reals, ints = self._transfer(tuple(names), outward=True)
+        real_cols = np.empty((self._n, max(reals, 1)))
+        int_cols = np.empty((self._n, max(ints, 1)), dtype=np.int64)
+        copy(real_cols, int_cols)
+        out = {}
+        for name, f, kind, col, width in layout:
+            if kind == 0:
+                out[name] = real_cols[:, col:col + width].copy()
+            elif kind == 1:
+                out[name] = real_cols[:, col].copy()
+            else:
+                out[name] = int_cols[:, col].copy()
+        return out
+
+    def bytes_per_particle(self) -> float:
+        """Bytes of particle data per particle: every field with one entry per particle slot, the
+        optional ones this store holds included (the neighbour grid is separate)."""
+        per_particle = [value for value in vars(self).values() if isinstance(value, ti.Field)
+                        and value is not self.constants and value.shape == (self.capacity,)]
+        return sum(field_bytes(f) for f in per_particle) / self.capacity

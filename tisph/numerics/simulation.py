@@ -1,0 +1,524 @@
+"""One SPH run: an engine of compiled kernels (:mod:`tisph.numerics.engine`), borrowed for the run, and
+the schedule of its passes.
+
+Each step: neighbour grid, density passes, force pass, closing kick.  The density sums are
+iterated with Newton updates of H_i until max_i |H_new / H - 1| < ``h_tol`` (the smoothing
+length consistent with the formulation's volume element, docs/energy-form.md); passes after the
+first sum only the particles whose H is still moving (``h_iterate_all`` sums all of them every
+pass); with ``h_continuous`` each proposal is raised to max_j (H_j - r_ij) so H varies by at most
+1 per unit length (docs/energy-form.md).
+"""
+from typing import Optional
+
+import logging
+import math
+import time as _time
+import weakref
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from tisph import backend
+from tisph.numerics import engine as engines
+from tisph.numerics.formulations import formulation_class
+from tisph.numerics.conductivity import CONDUCTIVITY_SIGNALS
+from tisph.numerics.integrator import GUARD_MEANING, GUARD_NAMES, InstabilityError
+from tisph.numerics.kernels import get_kernel
+from tisph.numerics.neighbours import GridError
+from tisph.numerics.phase import phase_weights
+from tisph.numerics.state import ParticleState
+
+log = logging.getLogger(__name__)
+
+_PARTIAL_H_PASSES = 4
+"""Density passes per step after which every particle is summed again.  The symmetrised kernel
+couples neighbours' H, so where many particles are far from convergence (a strong blast) the
+frozen, converged particles can stall the others just above h_tol; full passes then take over."""
+
+
+H_FROM = ("formulation", "number", "phase")
+"""What the smoothing length follows: the formulation's own volume element (m/rho, U/q), the
+number density n_i = sum_j Wbar_ij (symmetrised formulations), or the number density in which
+each particle counts 1 / kappa_j, its phase weight (tisph.numerics.phase; energy and the symmetrised
+formulations)."""
+GRADIENTS = ("kernel", "linear")
+RECONSTRUCTIONS = ("none", "linear")
+#: The SimConfig fields that take one of a list of names, and the names.
+CHOICES = {"gradient": GRADIENTS, "reconstruct": RECONSTRUCTIONS, "h_from": H_FROM,
+           "conductivity_signal": CONDUCTIVITY_SIGNALS}
+
+
+def unknown_choice(field_name: str, value, prefix: str = ""):
+    """The error message for a value of a CHOICES field outside its names, or None."""
+    choices = CHOICES[field_name]
+    if value in choices:
+        return None
+    return f"unknown {prefix}{field_name} {value!r} (choose from {', '.join(choices)})"
+
+
+@dataclass
+class SimConfig:
+    """Physical and numerical parameters of one run (every field is a scene parameter)."""
+
+    formulation: str = "energy"
+    kernel: str = "cubic"
+    gamma: float = 5.0 / 3.0
+    eta: float = 1.2
+    cfl: float = 0.3
+    acc_cfl: float = 0.3
+    alpha: float = 1.0
+    beta: float = 3.0
+    balsara: bool = False
+    h_tol: float = 1e-3
+    h_max_iter: int = 30
+    h_iterate_all: bool = False  # every h pass sums all particles, not only those whose H moved
+    fixed_h: bool = False
+    u_floor: float = -1.0  # < 0: 1e-10 of the smallest initial u
+    guard: bool = True
+    cell_fraction: float = 1.0
+    dt_collapse: float = 1e-6  # stop when dt < dt_collapse x the first step's dt
+    h_fail_steps: int = 10  # stop after this many consecutive steps with unconverged h
+    conductivity: float = 0.0  # artificial conductivity alpha_u (Price 2008); 0 = off
+    conductivity_signal: str = "pressure"  # its signal speed: "pressure" or "velocity" (CONDUCTIVITY_SIGNALS)
+    alpha_switch: bool = False  # Morris & Monaghan (1997) alpha_i in [alpha_min, alpha]
+    alpha_min: float = 0.1
+    alpha_decay: float = 0.1  # sigma of the switch's decay time h / (sigma c)
+    h_continuous: bool = False  # H_i >= H_j - r_ij for every neighbour j (symmetrised formulations)
+    h_from: str = "formulation"  # what H follows: the formulation's own volume, "number" or "phase" (H_FROM)
+    h_phase_max: float = 100.0  # with h_from = "phase": the largest phase weight kappa_i
+    gradient: str = "kernel"  # "linear": integral-approach (linearly exact) gradients in the forces
+    gradient_condition: float = 1e4  # a correction matrix worse conditioned than this falls back
+    reconstruct: str = "none"  # "linear": viscosity and conductivity on values reconstructed to pair midpoints
+    reconstruct_shock: float = 0.01  # pairs near compression faster than this (-div v H / c) lose the reconstruction
+
+    @property
+    def uses_correction(self) -> bool:
+        """Whether the run needs the integral approach's correction matrices (either option)."""
+        return self.gradient == "linear" or self.reconstruct == "linear"
+
+    def validate(self) -> None:
+        form_cls = formulation_class(self.formulation)
+        get_kernel(self.kernel, 1)
+        if self.h_continuous and form_cls.uses_gradh:
+            raise ValueError(f"h_continuous applies to the symmetrised formulations; {self.formulation!r} "
+                             "sets H from its own density sum (its grad-h terms assume that)")
+        for name in CHOICES:
+            message = unknown_choice(name, getattr(self, name))
+            if message:
+                raise ValueError(message)
+        if not self.gradient_condition >= 1.0:
+            raise ValueError(f"gradient_condition must be >= 1, got {self.gradient_condition}")
+        if not form_cls.accepts_h_from(self.h_from):
+            raise ValueError(f"h_from {self.h_from!r} applies to the symmetrised formulations"
+                             f"{' and energy' if self.h_from == 'phase' else ''}; {self.formulation!r} "
+                             "sets H from its own density sum (its grad-h terms assume that)")
+        if self.h_from == "phase" and self.fixed_h:
+            raise ValueError("h_from 'phase' and fixed_h exclude each other")
+        if self.h_continuous and self.fixed_h:
+            raise ValueError("h_continuous and fixed_h exclude each other")
+        checks = [
+            (self.gamma > 1.0, f"gamma must be > 1, got {self.gamma}"),
+            (self.eta > 0.0, f"eta must be > 0, got {self.eta}"),
+            (0.0 < self.cfl <= 1.0, f"cfl must be in (0, 1], got {self.cfl}"),
+            (self.acc_cfl > 0.0, f"acc_cfl must be > 0, got {self.acc_cfl}"),
+            (self.alpha >= 0.0, f"alpha must be >= 0, got {self.alpha}"),
+            (self.beta >= 0.0, f"beta must be >= 0, got {self.beta}"),
+            (self.conductivity >= 0.0, f"conductivity must be >= 0, got {self.conductivity}"),
+            (0.0 <= self.alpha_min <= self.alpha or not self.alpha_switch,
+             f"alpha_min must be in [0, alpha = {self.alpha}], got {self.alpha_min}"),
+            (self.alpha_decay > 0.0, f"alpha_decay must be > 0, got {self.alpha_decay}"),
+            (self.h_tol > 0.0, f"h_tol must be > 0, got {self.h_tol}"),
+            (self.h_max_iter >= 1, f"h_max_iter must be >= 1, got {self.h_max_iter}"),
+            (self.cell_fraction > 0.0, f"cell_fraction must be > 0, got {self.cell_fraction}"),
+            (self.reconstruct_shock > 0.0, f"reconstruct_shock must be > 0, got {self.reconstruct_shock}"),
+            (self.h_phase_max >= 1.0, f"h_phase_max must be >= 1, got {self.h_phase_max}"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(message)
+
+
+@dataclass
+class RunStats:
+    steps: int = 0
+    density_passes: int = 0
+    density_sums: int = 0  # particles summed over all density passes (later passes sum only some)
+    h_unconverged_steps: int = 0
+    min_dt: float = math.inf
+    guards: dict = field(default_factory=lambda: {g: 0 for g in GUARD_NAMES})
+    guard_first: dict = field(default_factory=dict)
+    gradient_fallbacks: int = 0  # particle-steps whose correction matrix fell back to the kernel gradient
+    seconds: dict = field(default_factory=lambda: {"neighbours": 0.0, "density": 0.0,
+                                                   "force": 0.0, "integrate": 0.0})
+
+
+class Simulation:
+    """A run of one formulation on one initial state.
+
+    The compiled kernels come from a shared engine (:mod:`tisph.numerics.engine`): the first run of a kind
+    in a process compiles them (or loads them from Taichi's offline cache), later runs reuse
+    them.  The engine is this run's alone until :meth:`close` or until the Simulation is
+    garbage-collected.  ``capacity`` sizes a newly built engine for more particles than this
+    run has, so that larger runs of the same kind reuse it.
+    """
+
+    def __init__(self, state: ParticleState, config: SimConfig, *, track_candidates: bool = False,
+                 capacity: int = 0):
+        config.validate()
+        if backend.active() is None:
+            backend.init()
+        self.config = config
+        self.dim = state.dim
+        self.n = state.n
+        self.box = tuple(float(b) for b in state.box)
+        curl = config.balsara and config.alpha > 0.0
+        if curl and self.dim == 1:
+            raise ValueError("the Balsara switch applies in 2D and 3D only")
+        self._check_state(state)
+        engine = engines.acquire(engines.EngineKey.of(config, self.dim, self.n, track_candidates),
+                                 self.n, capacity)
+        self._release = weakref.finalize(self, engines.release, engine)
+        try:
+            u_floor = config.u_floor if config.u_floor >= 0 else 1e-10 * float(np.min(state.u))
+            engine.configure(config, state, u_floor)
+        except Exception:
+            self._release()
+            raise
+        self.engine = engine
+        self.store = engine.store
+        self.kernel = engine.kernel
+        self.form = engine.form
+        self.viscous = engine.key.viscous
+        self.visc = engine.visc
+        self.cond = engine.cond
+        self.integrator = engine.integrator
+        self.grid = engine.grid
+        self._dt_next = math.nan
+        self._dt_first = None
+        self._dt_prev = 0.0  # the last step's dt, for the smoothing-length predictor (0: none)
+        self._h_fail_run = 0
+        self._guard_total = 0
+        self.stats = RunStats()
+        self.time = float(state.time)
+        self._initialised = False
+        self.initial_totals = None
+
+    def close(self) -> None:
+        """Give the engine back for the next run (done on garbage collection anyway); the
+        Simulation cannot be used afterwards."""
+        self._release()
+        for name in ("engine", "store", "form", "visc", "cond", "integrator", "grid"):
+            setattr(self, name, None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- input checks -----------------------------------------------------------------------
+    def _check_state(self, state: ParticleState) -> None:
+        for name in ("x", "v", "m", "u", "h"):
+            if not np.all(np.isfinite(getattr(state, name))):
+                raise ValueError(f"initial {name} has non-finite values")
+        if np.any(state.m <= 0):
+            raise ValueError(f"masses must be positive (min {state.m.min():.4g})")
+        if np.any(state.u <= 0):
+            raise ValueError(f"internal energies must be positive (min {state.u.min():.4g})")
+        if np.any(state.h <= 0):
+            raise ValueError(f"support radii must be positive (min {state.h.min():.4g})")
+        if state.h.max() >= 0.5 * float(np.min(state.box)):
+            # the neighbour grid's limit (tisph.numerics.neighbours), caught before anything runs or is written
+            raise ValueError(f"a support radius ({state.h.max():.4g}) reaches half the periodic box "
+                             f"({float(np.min(state.box)):.4g}): too few particles for this kernel and eta")
+
+    # -- passes -----------------------------------------------------------------------------
+    def _neighbours(self) -> None:
+        t0 = _time.perf_counter()
+        self.grid.build()
+        self.stats.seconds["neighbours"] += _time.perf_counter() - t0
+
+    def _density(self) -> None:
+        t0 = _time.perf_counter()
+        cfg = self.config
+        if cfg.fixed_h:
+            _, hmax, summed = self.engine.density_pass(0, 0, cfg.h_tol)
+            self.stats.density_passes += 1
+            self.stats.density_sums += int(summed)
+        else:
+            converged = False
+            for it in range(cfg.h_max_iter):
+                # passes 2 to _PARTIAL_H_PASSES sum only the particles whose H moved.  With the
+                # gather (grad-h) sums that is exact; with the symmetrised kernel the others keep
+                # sums over their neighbours' previous H_j (a few 1e-3 of rho at h_tol 1e-3 on a
+                # strongly disordered state, tests/test_engine.py; h_iterate_all avoids it)
+                # (h_continuous: every pass, since raising one H moves its neighbours' sums)
+                partial = 1 if (0 < it < _PARTIAL_H_PASSES and not cfg.h_iterate_all
+                                and not cfg.h_continuous) else 0
+                residual, hmax, summed = self.engine.density_pass(1, partial, cfg.h_tol)
+                if cfg.h_continuous:
+                    residual = self.engine.continuous_h()
+                self.stats.density_passes += 1
+                self.stats.density_sums += int(summed)
+                if residual < cfg.h_tol:
+                    converged = True
+                    break
+                self.grid.update_reach(accept_h=True)
+            if converged:
+                self._h_fail_run = 0
+            else:
+                self.stats.h_unconverged_steps += 1
+                self._h_fail_run += 1
+                if self.stats.h_unconverged_steps == 1:
+                    log.warning("smoothing lengths not converged to %.1e after %d passes (residual %.2e) "
+                                "at step %d, t = %.6g", cfg.h_tol, cfg.h_max_iter, residual,
+                                self.stats.steps, self.time)
+                if self._h_fail_run >= cfg.h_fail_steps:
+                    raise InstabilityError(
+                        f"unstable at step {self.stats.steps}, t = {self.time:.6g}: smoothing lengths "
+                        f"did not converge in {self._h_fail_run} consecutive steps (residual {residual:.2e})")
+                _, hmax, summed = self.engine.density_pass(0, 0, cfg.h_tol)
+                self.stats.density_passes += 1
+                self.stats.density_sums += int(summed)
+        if hmax >= 0.5 * min(self.box):
+            raise GridError(f"a support radius ({hmax:.4g}) reaches half the periodic box "
+                            f"({min(self.box):.4g}) at t = {self.time:.6g}: too few particles for this kernel and eta")
+        self.stats.seconds["density"] += _time.perf_counter() - t0
+
+    def _forces(self) -> None:
+        t0 = _time.perf_counter()
+        if self.config.uses_correction:
+            if self.config.reconstruct == "linear":
+                fallbacks = self.engine.correction_slope_pass(self.config.gradient_condition)
+            else:
+                fallbacks = self.engine.correction_pass(self.config.gradient_condition)
+            if fallbacks and not self.stats.gradient_fallbacks:
+                log.warning("%d correction matrices fell back to the kernel gradient at step %d, t = %.6g",
+                            fallbacks, self.stats.steps, self.time)
+            self.stats.gradient_fallbacks += fallbacks
+            self.stats.guards["gradient_fallback"] = self.stats.gradient_fallbacks
+        if self.config.reconstruct == "linear":
+            self.engine.shock_pass()
+        self.engine.force_pass()
+        self.stats.seconds["force"] += _time.perf_counter() - t0
+
+    def _close(self, half_dt: float) -> None:
+        dt_next, bad, guard_total = self.integrator.close(half_dt)
+        if bad >= 0:
+            self.integrator.report_bad(bad, self.stats.steps, self.time)
+        if guard_total != self._guard_total:
+            counts = self.integrator.guard_counts()
+            for name, count in counts.items():
+                if count > self.stats.guards.get(name, 0) and name not in self.stats.guard_first:
+                    self.stats.guard_first[name] = {"step": self.stats.steps, "time": self.time}
+                    log.warning("%s: guard %s fired at step %d, t = %.6g (%s; summary.json counts it under "
+                                "guards, a run that keeps firing it is under-resolved)", self.config.formulation,
+                                name, self.stats.steps, self.time, GUARD_MEANING[name])
+            if self.config.uses_correction:
+                counts["gradient_fallback"] = self.stats.gradient_fallbacks
+            self.stats.guards = counts
+            self._guard_total = guard_total
+        self._dt_next = dt_next
+
+    def initialise(self) -> None:
+        """Sort, solve smoothing lengths and compute the forces of the initial state.
+
+        With ``h_from = phase`` the phase weights come from the pressures and energies of this
+        first solution (tisph.numerics.phase), after which H is solved again with them.
+        """
+        self._neighbours()
+        self._density()
+        if self.store.kappa is not None:
+            a = self.store.arrays(("u", "P"))
+            self.store.put("kappa", phase_weights(a["u"], a["P"], self.config.h_phase_max))
+            self._density()
+        self._forces()
+        self._close(0.0)
+        self._initialised = True
+        self.initial_totals = self.totals()
+
+    def timestep(self) -> float:
+        """The CFL / acceleration time step of the current state."""
+        if not self._initialised:
+            self.initialise()
+        return self._dt_next
+
+    def step(self, dt: Optional[float] = None) -> float:
+        """Advance one kick-drift-kick step (of the CFL step unless ``dt`` is given); returns dt."""
+        if not self._initialised:
+            self.initialise()
+        if dt is None:
+            dt = self._dt_next
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise InstabilityError(f"time step collapsed at step {self.stats.steps}, t = {self.time:.6g}: dt = {dt!r}")
+        if self._dt_first is None:
+            self._dt_first = dt
+        elif dt < self.config.dt_collapse * self._dt_first and dt < self._dt_next * (1 + 1e-12):
+            raise InstabilityError(
+                f"time step collapsed at step {self.stats.steps}, t = {self.time:.6g}: dt = {dt:.3e}, "
+                f"{dt / self._dt_first:.1e} of the first step")
+        t0 = _time.perf_counter()
+        ratio = dt / self._dt_prev if self._dt_prev > 0.0 else 0.0
+        bad = self.integrator.kick_drift(dt, 0 if self.config.fixed_h else 1, ratio)
+        if bad >= 0:  # before the neighbour grid, which cannot take it; the step it was taking
+            self.integrator.report_bad(bad, self.stats.steps + 1, self.time)
+        self._dt_prev = dt
+        self.stats.seconds["integrate"] += _time.perf_counter() - t0
+        self._neighbours()
+        self._density()
+        if self.visc is not None:
+            # backward Euler over the step with this density pass's div v and c (new time level)
+            self.visc.evolve(dt)
+        self._forces()
+        t0 = _time.perf_counter()
+        self.time += dt
+        self.stats.steps += 1
+        self.stats.min_dt = min(self.stats.min_dt, dt)
+        self._close(0.5 * dt)
+        self.stats.seconds["integrate"] += _time.perf_counter() - t0
+        return dt
+
+    # -- host-side views --------------------------------------------------------------------
+    def state(self) -> ParticleState:
+        """Synchronised host state, sorted by particle id."""
+        return self.store_state().sorted_by_id()
+
+    def store_state(self) -> ParticleState:
+        """Synchronised host state in the store's current (cell) order.
+
+        The next step's stable counting sort starts from this order, and every gather sums in
+        it, so a restart must load the particles in this order to repeat the run bit for bit.
+        """
+        a = self.store.arrays(("x", "v", "m", "u", "h", "ids"))
+        return ParticleState(x=a["x"].reshape(self.n, self.dim), v=a["v"].reshape(self.n, self.dim),
+                             m=a["m"], u=a["u"], h=a["h"], box=np.array(self.box), ids=a["ids"],
+                             time=self.time)
+
+    # -- restart ------------------------------------------------------------------------------
+    def _restart_field_names(self) -> tuple:
+        return (("acc", "udot", "divv", "rho", "P", "ngb", "h_next", "h_prev") + self._saved_fields()
+                + (("alpha",) if self.store.alpha is not None else ())
+                + (("kappa",) if self.store.kappa is not None else ()))
+
+    def _saved_fields(self) -> tuple:
+        """The formulation's own fields that snapshots hold (those it declares with a dataset)."""
+        return tuple(f.name for f in self.form.particle_fields if f.dataset)
+
+    def restart_data(self) -> tuple:
+        """(fields, scalars): what the next step needs beyond :meth:`store_state`, in store order.
+
+        The opening kick uses the previous force pass's acc and udot (computed from the
+        predicted vp, up, so not recomputable from the synchronised state), the smoothing-length
+        prediction uses div v, and the next dt, the collapse check, the guard counters and the
+        grid schedule carry over.  rho, P, q and ngb come along so a restored run reports the
+        same diagnostics before its first step.
+        """
+        fields = self.store.arrays(self._restart_field_names())
+        fields["acc"] = fields["acc"].reshape(self.n, self.dim)
+        t0 = self.initial_totals
+        scalars = {
+            "n": self.n,
+            "initialised": self._initialised,
+            "time": self.time,
+            "dt_next": self._dt_next,
+            "dt_first": self._dt_first,
+            "dt_prev": self._dt_prev,
+            "h_fail_run": self._h_fail_run,
+            "u_floor": self.integrator.u_floor,
+            "grid": self.grid.schedule_state(),
+            "stats": {"steps": self.stats.steps, "density_passes": self.stats.density_passes,
+                      "density_sums": self.stats.density_sums,
+                      "h_unconverged_steps": self.stats.h_unconverged_steps, "min_dt": self.stats.min_dt,
+                      "guards": dict(self.stats.guards), "guard_first": dict(self.stats.guard_first)},
+            "initial_totals": None if t0 is None else {
+                k: (np.asarray(v).tolist() if k == "momentum" else float(v)) for k, v in t0.items()},
+        }
+        return fields, scalars
+
+    def restore(self, fields: dict, scalars: dict) -> None:
+        """Continue from :meth:`restart_data` of a run whose :meth:`store_state` built this one.
+
+        The Simulation must have been constructed from that state (same particle order) with the
+        same configuration, ``u_floor`` included (it is part of ``scalars``).
+        """
+        if float(scalars["u_floor"]) != self.integrator.u_floor:
+            raise ValueError(f"restart data has u_floor {scalars['u_floor']!r} but this simulation uses "
+                             f"{self.integrator.u_floor!r}: build its SimConfig with u_floor from the restart data")
+        fields = dict(fields)
+        if "h_prev" not in fields and "h_next" in fields:
+            fields["h_prev"] = np.zeros(self.n)  # written before the predictor kept a history
+        for name in self._restart_field_names():
+            if name not in fields:
+                raise ValueError(f"restart data lacks the particle field {name!r}")
+            expected = (self.n, self.dim) if name == "acc" else (self.n,)
+            a = np.asarray(fields[name])
+            if a.shape != expected:
+                raise ValueError(f"restart field {name!r} has shape {a.shape}, expected {expected}")
+            self.store.put(name, a)
+        shape, rebuilds = scalars["grid"]["shape"], scalars["grid"]["rebuilds"]
+        if scalars["initialised"]:
+            # Rebuild the cell lists (for images before the first step) with the saved shape:
+            # particles saved in the engine's order are already sorted by cell, so the stable
+            # sort keeps them in place, which is also a check that fields and particles match.
+            ids = self.store.arrays(("ids",))["ids"]
+            self.grid.restore_schedule(shape, 1)
+            self.grid.build()
+            if not np.array_equal(ids, self.store.arrays(("ids",))["ids"]):
+                raise ValueError("restart particles are not in the engine's cell order "
+                                 "(build the Simulation from the saved store_state())")
+        self.grid.restore_schedule(shape, rebuilds)
+        stats = scalars["stats"]
+        self.stats.steps = int(stats["steps"])
+        self.stats.density_passes = int(stats["density_passes"])
+        self.stats.density_sums = int(stats.get("density_sums", 0))
+        self.stats.h_unconverged_steps = int(stats["h_unconverged_steps"])
+        self.stats.min_dt = float(stats["min_dt"])
+        self.stats.guards = {g: int(stats["guards"].get(g, 0)) for g in GUARD_NAMES}
+        if self.config.uses_correction:
+            self.stats.gradient_fallbacks = int(stats["guards"].get("gradient_fallback", 0))
+            self.stats.guards["gradient_fallback"] = self.stats.gradient_fallbacks
+        self.stats.guard_first = dict(stats["guard_first"])
+        self.integrator.guard_count.from_numpy(np.array([self.stats.guards[g] for g in GUARD_NAMES], dtype=np.int64))
+        self._guard_total = sum(self.stats.guards[g] for g in GUARD_NAMES)
+        self.time = float(scalars["time"])
+        self._dt_next = float(scalars["dt_next"])
+        self._dt_first = None if scalars["dt_first"] is None else float(scalars["dt_first"])
+        self._dt_prev = float(scalars.get("dt_prev", 0.0))  # older snapshots: no history
+        self._h_fail_run = int(scalars["h_fail_run"])
+        t0 = scalars["initial_totals"]
+        self.initial_totals = None if t0 is None else {
+            k: (np.asarray(v, dtype=np.float64) if k == "momentum" else float(v)) for k, v in t0.items()}
+        self._initialised = bool(scalars["initialised"])
+
+    def derived(self) -> dict:
+        """rho, P, divv, ngb, acc, udot and the formulation's own saved fields (q for the energy
+        forms) in particle-id order."""
+        names = ["rho", "P", "divv", "ngb", "ids", "acc", "udot"] + list(self._saved_fields())
+        a = self.store.arrays(names)
+        order = np.argsort(a.pop("ids"), kind="stable")
+        return {k: v[order] for k, v in a.items()}
+
+    def totals(self) -> dict:
+        """Total mass, momentum (vector) and energy (kinetic + internal) of the synchronised state."""
+        a = self.store.arrays(("m", "v", "u"))
+        m = a["m"]
+        v = a["v"].reshape(self.n, self.dim)
+        kinetic = 0.5 * float(np.sum(m * np.sum(v * v, axis=1)))
+        internal = float(np.sum(m * a["u"]))
+        return {"mass": float(m.sum()), "momentum": (m[:, None] * v).sum(axis=0),
+                "kinetic": kinetic, "internal": internal, "energy": kinetic + internal}
+
+    def conservation(self) -> dict:
+        """Relative drift of total momentum (|dP| / sum m|v|_0 scale) and total energy since the start."""
+        if self.initial_totals is None:
+            return {"momentum": 0.0, "energy": 0.0}
+        now = self.totals()
+        t0 = self.initial_totals
+        a = self.store.arrays(("m",))
+        scale = max(float(np.sum(a["m"])) * math.sqrt(max(2 * t0["energy"] / t0["mass"], 1e-300)), 1e-300)
+        dp = float(np.linalg.norm(now["momentum"] - t0["momentum"])) / scale
+        de = abs(now["energy"] - t0["energy"]) / abs(t0["energy"])
+        return {"momentum": dp, "energy": de}
+
+    def describe(self) -> dict:
+        return asdict(self.config)

@@ -1,0 +1,190 @@
+"""Checkpoints (restart files): a running Simulation to a snapshot and back, bit for bit.
+
+The snapshot format itself (SWIFT's HDF5 layout) is :mod:`tisph.output.io`; this module is the glue
+that stores what a Simulation needs beyond its particles (the last force pass as datasets, the
+engine's counters and configuration in ``/TisphRestart``) and restores it.
+"""
+from __future__ import annotations
+
+import functools
+import subprocess
+from pathlib import Path
+from typing import Any, Dict, Optional
+
+from tisph.output.io import PathLike, Snapshot, SnapshotError, _pad_columns, write_snapshot
+
+RESTART_FORMAT = 1
+
+# Simulation.restart_data() field -> snapshot dataset (SWIFT's names where SWIFT has one); a
+# formulation's own fields add theirs (restart_datasets).
+CORE_DATASETS = {"rho": "Densities", "P": "Pressures",
+                 "acc": "Accelerations", "udot": "InternalEnergyRates", "divv": "VelocityDivergences",
+                 "ngb": "NeighbourCounts", "alpha": "ViscosityParameters", "kappa": "PhaseWeights",
+                 "h_next": "KernelSupportProposals", "h_prev": "PreviousKernelSupportProposals"}
+
+
+def restart_datasets(formulation: str) -> Dict[str, str]:
+    """Store field -> snapshot dataset of everything a restart of ``formulation`` reads back."""
+    from tisph.numerics.formulations import formulation_class
+
+    out = dict(CORE_DATASETS)
+    out.update({f.name: f.dataset for f in formulation_class(formulation).particle_fields if f.dataset})
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def git_revision() -> Optional[str]:
+    """``git describe --always --dirty`` of the tree tisph is imported from; None when unknown."""
+    return _git("describe", "--always", "--dirty", "--abbrev=12")
+
+
+@functools.lru_cache(maxsize=1)
+def git_provenance() -> Dict[str, str]:
+    """The /Code entries SWIFT writes about its source ("Git Revision", "Git Branch", "Git Date")
+    for the tree tisph is imported from; empty outside a git checkout (an installed package)."""
+    revision = git_revision()
+    if not revision:
+        return {}
+    return {"Git Revision": revision, "Git Branch": _git("rev-parse", "--abbrev-ref", "HEAD") or "unknown",
+            "Git Date": _git("log", "-1", "--format=%cI") or "unknown"}
+
+
+def _git(*args: str) -> Optional[str]:
+    try:
+        out = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), *args],
+                             capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    text = out.stdout.strip()
+    return text if out.returncode == 0 and text else None
+
+
+def simulation_scheme(sim) -> Dict[str, Any]:
+    """The HydroScheme entries of a :class:`tisph.numerics.simulation.Simulation` (scheme, kernel, gamma,
+    eta, target neighbour number inside the support, dimension, CFL number)."""
+    from tisph.numerics.state import neighbour_number
+
+    from tisph.numerics.formulations import formulation_class
+
+    cfg = sim.config
+    return {"scheme": cfg.formulation, "description": formulation_class(cfg.formulation).description,
+            "kernel": cfg.kernel, "gamma": cfg.gamma, "eta": cfg.eta,
+            "neighbours": neighbour_number(cfg.eta, sim.dim), "dim": sim.dim, "cfl": cfg.cfl,
+            "viscosity": {"alpha": cfg.alpha, "alpha_min": cfg.alpha_min if cfg.alpha_switch else cfg.alpha,
+                          "beta": cfg.beta, "decay": cfg.alpha_decay if cfg.alpha_switch else 0.0,
+                          "balsara": bool(cfg.balsara), "switch": bool(cfg.alpha_switch)},
+            "conductivity": {"alpha_u": cfg.conductivity, "signal": cfg.conductivity_signal}}
+
+
+def write_simulation_snapshot(path: PathLike, sim, *, parameters: Dict[str, Any],
+                              code: Optional[Dict[str, Any]] = None,
+                              runner: Optional[Dict[str, Any]] = None) -> Path:
+    """Snapshot of a running simulation, in the engine's current (cell) particle order.
+
+    Besides the SWIFT fields it holds everything :func:`simulation_from_snapshot` needs to
+    continue the run bit for bit: the previous force pass (Accelerations, InternalEnergyRates,
+    VelocityDivergences) as datasets, and the engine's scalars (next dt, step and guard
+    counters, grid schedule, resolved u floor, configuration) in ``/TisphRestart``.  ``runner``
+    adds the caller's own state (JSON-able) as ``Snapshot.restart["runner"]``.
+    """
+    import dataclasses
+
+    state = sim.store_state()
+    fields, scalars = sim.restart_data()
+    datasets = restart_datasets(sim.config.formulation)
+    derived = {datasets[k]: (_pad_columns(v, 0.0) if k == "acc" else v) for k, v in fields.items()}
+    config = dataclasses.asdict(sim.config)
+    config["u_floor"] = scalars["u_floor"]
+    restart = {"format": RESTART_FORMAT, "config": config, "engine": scalars, "runner": dict(runner or {})}
+    code = dict(git_provenance(), **(code or {}))
+    return write_snapshot(path, state, derived=derived, scheme=simulation_scheme(sim), parameters=parameters,
+                          code=code, restart=restart)
+
+
+def simulation_from_snapshot(snapshot: Snapshot, config=None):
+    """A :class:`tisph.numerics.simulation.Simulation` that continues the run stored in ``snapshot``.
+
+    ``config`` (a SimConfig) defaults to the stored one; its ``u_floor`` is always taken from the
+    snapshot.  Raises SnapshotError when the snapshot holds no restart data (e.g. one written by
+    SWIFT, or by :func:`write_snapshot` alone).
+    """
+    import dataclasses
+
+    from tisph.numerics.simulation import SimConfig, Simulation
+
+    restart = snapshot.restart
+    if not restart or "engine" not in restart:
+        raise SnapshotError(f"snapshot {snapshot.path}: holds no restart data (not written by a tisph run)")
+    if restart.get("format") != RESTART_FORMAT:
+        raise SnapshotError(f"snapshot {snapshot.path}: restart data format {restart.get('format')!r} "
+                            f"is not {RESTART_FORMAT}")
+    engine = restart["engine"]
+    check_restart_state(snapshot)
+    if config is None:
+        known = {f.name for f in dataclasses.fields(SimConfig)}
+        config = SimConfig(**{k: v for k, v in restart["config"].items() if k in known})
+    config = dataclasses.replace(config, u_floor=float(engine["u_floor"]))
+    state = snapshot.state.copy()
+    state.extra = {}
+    sim = Simulation(state, config)
+    _restore(sim, snapshot, engine)
+    return sim
+
+
+def load_into_simulation(sim, snapshot: Snapshot) -> None:
+    """Load a snapshot of the same run (same N, dimension and configuration) into an existing
+    Simulation, as :func:`simulation_from_snapshot` would have built it, without compiling anew."""
+    restart = snapshot.restart
+    if not restart or "engine" not in restart:
+        raise SnapshotError(f"snapshot {snapshot.path}: holds no restart data (not written by a tisph run)")
+    if (snapshot.state.n, snapshot.dim) != (sim.n, sim.dim):
+        raise SnapshotError(f"snapshot {snapshot.path}: {snapshot.state.n} particles in {snapshot.dim}D, "
+                            f"the simulation has {sim.n} in {sim.dim}D")
+    check_restart_state(snapshot)
+    state = snapshot.state.copy()
+    state.extra = {}
+    sim.store.load(state)
+    sim.time = float(state.time)
+    _restore(sim, snapshot, restart["engine"])
+
+
+def check_restart_state(snapshot: Snapshot) -> None:
+    """SnapshotError unless ``snapshot`` holds a state a run can continue from: a finite time that
+    the restart data agree with, finite restart fields, unique particle ids, every position inside
+    the periodic box, and (where the run recorded them) the particle count and total mass of the
+    run, so that a file with particles removed or added is refused rather than run."""
+    import math
+
+    import numpy as np
+
+    where = f"snapshot {snapshot.path}"
+    engine = snapshot.restart["engine"]
+    state = snapshot.state
+    if not math.isfinite(snapshot.time) or snapshot.time != float(engine.get("time", snapshot.time)):
+        raise SnapshotError(f"{where}: header time {snapshot.time!r} is not the restart data's "
+                            f"{engine.get('time')!r}")
+    for name, data in snapshot.derived.items():
+        if np.issubdtype(np.asarray(data).dtype, np.floating) and not np.all(np.isfinite(data)):
+            raise SnapshotError(f"{where}: {name} holds non-finite values")
+    if len(np.unique(state.ids)) != state.n:
+        raise SnapshotError(f"{where}: particle ids are not unique")
+    if not np.all(np.isfinite(state.x)) or np.any(state.x < 0) or np.any(state.x >= state.box):
+        raise SnapshotError(f"{where}: positions lie outside the periodic box [0, {state.box.tolist()})")
+    if "n" in engine and int(engine["n"]) != state.n:
+        raise SnapshotError(f"{where}: {state.n} particles, but the run had {engine['n']}")
+    totals = engine.get("initial_totals")
+    if totals and not math.isclose(float(np.sum(state.m)), totals["mass"], rel_tol=1e-9):
+        raise SnapshotError(f"{where}: total mass {float(np.sum(state.m)):.12g} is not the run's "
+                            f"{totals['mass']:.12g} (particles removed or added)")
+
+
+def _restore(sim, snapshot: Snapshot, engine: Dict[str, Any]) -> None:
+    fields = {}
+    for name, dataset in restart_datasets(sim.config.formulation).items():
+        if dataset in snapshot.derived:
+            data = snapshot.derived[dataset]
+            fields[name] = data[:, :snapshot.dim] if name == "acc" else data
+    try:
+        sim.restore(fields, engine)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise SnapshotError(f"snapshot {snapshot.path}: restart data unusable ({exc})") from None

@@ -1,0 +1,33 @@
+"""Pieces the two 1D tube scenes (sod, contact) share: particle fields and the profile plot."""
+from __future__ import annotations
+
+import numpy as np
+
+from tisph.scenes.profiles import plot_profiles
+
+
+def particle_fields(sim) -> tuple:
+    """(x, fields) of a 1D run in id order: rho, P, v, u and q (energy form) per particle."""
+    state = sim.state()
+    derived = sim.derived()
+    fields = {"rho": derived["rho"], "P": derived["P"], "v": state.v[:, 0], "u": state.u,
+              "volume": state.m / derived["rho"]}
+    if "q" in derived:
+        fields["q"] = derived["q"]
+    return state.x[:, 0], fields
+
+
+def write_profile_plot(ctx, reference_fn, title: str) -> None:
+    """DIR/profile.png: every run's particle profiles against ``reference_fn(x) -> fields``.
+
+    Skipped with ``--no-frames`` (run.frames = false), like every other picture a run draws.
+    """
+    if not ctx.params["run.frames"]:
+        return
+    runs = []
+    for run in ctx.runs:
+        x, fields = particle_fields(run.sim)
+        runs.append((run.formulation, x, fields))
+    x_ref = np.linspace(0.0, float(ctx.runs[0].sim.box[0]), 4001)
+    plot_profiles(ctx.out / "profile.png", runs, (x_ref, reference_fn(x_ref, ctx.runs[0].sim.time)),
+                  f"{title}, t = {ctx.runs[0].sim.time:.3g}")

@@ -1,5 +1,6 @@
-"""The command line's exit statuses and its argument parser, shared by the scenes, the tools and
-the window (bad input raises :class:`tisph.errors.BadInput`)."""
+"""The command line's exit statuses and its argument parser, shared by the scenes' command line
+(:mod:`tisph.apps._cli`, :mod:`tisph.apps._execute`) and the tools (bad input raises
+:class:`tisph.errors.BadInput`)."""
 
 import argparse
 

@@ -35,7 +35,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tisph.scenes.size import STEP_OVERHEAD_S  # noqa: E402  (the model the table feeds)
+from tisph.scenes.size import COSTS_PATH, STEP_OVERHEAD_S  # noqa: E402  (the table and its model)
 from tisph.scenes import SCENES  # noqa: E402
 from tisph.numerics.formulations import COMPARE  # noqa: E402
 
@@ -81,7 +81,7 @@ def scene_defaults(scene: str) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", default=",".join(SCENES))
-    parser.add_argument("--out", default=str(ROOT / "apps" / "costs.json"))
+    parser.add_argument("--out", default=str(COSTS_PATH))
     parser.add_argument("--merge", action="store_true", help="keep the table's other scenes (re-measure some)")
     args = parser.parse_args(argv)
     table = {"machine": {"cores": os.cpu_count(), "load_before": os.getloadavg()[0]}, "scenes": {}}

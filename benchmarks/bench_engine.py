@@ -164,16 +164,17 @@ def build_state(scene: str, target: int, formulation=None, seed: int = 1):
 
 
 def engine_fingerprint() -> dict:
-    """git HEAD and a hash of the engine sources as measured (the tree may hold uncommitted work)."""
+    """git HEAD and a hash of the engine sources (tisph/numerics) as measured (the tree may hold
+    uncommitted work)."""
     import hashlib
 
     digest = hashlib.sha1()
-    for path in sorted((REPO / "tisph").rglob("*.py")):
+    for path in sorted((REPO / "tisph" / "numerics").rglob("*.py")):
         digest.update(path.read_bytes())
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                               cwd=str(REPO)).stdout.strip()
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "tisph"], capture_output=True,
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "tisph/numerics"], capture_output=True,
                                     text=True, cwd=str(REPO)).stdout.strip())
     except OSError:
         head, dirty = "", False

@@ -18,7 +18,7 @@ their densities recomputed by ``initialise()``.
 
 Defaults follow the run: field, colour map and resolution from the snapshot's parameters
 (``<scene>:field``, ``<scene>:cmap``, ``run:resolution``), colour limits from the scene's fixed
-limits (``FIELD_LIMITS`` of ``tisph.apps.<scene>``) or else the first frame's range, fps from
+limits (``FIELD_LIMITS`` of ``tisph.scenes.<scene>``) or else the first frame's range, fps from
 ``run:fps``.  Frames go to DIR/frames, the video to DIR/<field>.mp4; DIR defaults to the run
 directory's ``render/``.  Bad input gives a one-line error and exit status 2.
 """

@@ -23,7 +23,7 @@ a window around it, volume-weighted L1 as in the sod scene):
   rarefactions leave near-vacuum (p* = 0.0019) between them; L1 of rho over [0.65, 1.35].
 * ``gamma1.01``: Sod's tube with gamma = 1.01, t = 0.2; L1 of rho over [0.5, 1.5].
 * ``cfl0.8``: Sod's tube (gamma 1.4) with the time-step factors cfl = acc_cfl = 0.8.
-* ``contact4``, ``kh_sharp``: scenes of ``tisph.apps`` (the 1:4 contact; KH with step interfaces,
+* ``contact4``, ``kh_sharp``: scenes of ``tisph.scenes`` (the 1:4 contact; KH with step interfaces,
   n = 32, t = 1.5) with their own numerics and errors: a :class:`Case` names a scene and its
   ``--set`` overrides, so any scene can join the suite.
 
@@ -77,7 +77,7 @@ class Setup:
 
 @dataclass(frozen=True)
 class Case:
-    """A case built here (``build(quick) -> Setup``), or a scene of tisph.apps run with the
+    """A case built here (``build(quick) -> Setup``), or a scene of tisph.scenes run with the
     ``--set`` overrides ``sets`` (and ``quick_sets`` under --quick): any scene can join."""
 
     name: str
@@ -270,8 +270,9 @@ def _engine_run(case: Case, formulation: str, quick: bool, limits: dict, out: "C
 
 
 def _scene_run(case: Case, formulation: str, quick: bool, limits: dict, out: "CaseResult", scratch: Path):
-    """(runner, evaluate) of a case that is a scene of tisph.apps with parameter overrides: the
-    scene's own numerics, initial state, diagnostics and errors, through the command line's runner."""
+    """(runner, evaluate) of a case that is a scene of tisph.scenes with parameter overrides: the
+    scene's own numerics, initial state, diagnostics and errors, through the scene runner
+    (:func:`tisph.scenes.runs.make_runner`)."""
     from tisph.scenes import scene_declaration
     from tisph.scenes.base import validate_common
     from tisph.scenes.runs import RunContext, make_runner, new_runs

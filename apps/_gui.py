@@ -1,26 +1,23 @@
 """Interactive mode of the scene runner (``--gui``): a live window to watch, pause and steer a run.
 
-The window is Taichi's X11 GUI (``ti.GUI``).  It shows the same SPH-interpolated images as the
-offscreen frames (:mod:`tisph.apps._gui_picture`): one panel per
-formulation (``--compare`` shows standard and energy SPH side by side, stepped together), a
-colour bar, and per panel t, step and dt, plus the field, the colour scale and the throughput in
-particle-steps per second.  A 3D run shows the slice through the middle of the box in z.
+The window is Taichi's X11 GUI (``ti.GUI``). It shows the same SPH-interpolated images as the
+offscreen frames (:mod:`tisph.apps._gui_picture`): one panel per formulation (``--compare``
+shows standard and energy SPH side by side, stepped together), a colour bar, and per panel t,
+step and dt, plus the field, the colour scale and the throughput in particle-steps per second. A
+3D run shows the slice through the middle of the box in z.
 
 Keys: :data:`tisph.apps._display.KEYS` (space pauses, n steps, f and l change the field and
 scale, s writes a snapshot, r records, q quits).
 
 The window is an observer of the run's :class:`tisph.run.Runner`, which keeps its output
 schedule (outputs, periodic snapshots, the final snapshot); after every step the window polls
-its keys, and while paused it holds the runner there (so that pause and single steps work).  Drawing a frame costs several time steps at 512^2 pixels, so a frame
-is drawn only when the stepping since the last frame took at least as long as that frame did
-(drawing takes at most about half the wall time), and at most :data:`MAX_FPS` times a second.
+its keys, and while paused it holds the runner there (so that pause and single steps work).
+Drawing a frame costs several time steps at 512^2 pixels, so a frame is drawn only when the
+stepping since the last frame took at least as long as that frame did (drawing takes at most
+about half the wall time), and at most :data:`MAX_FPS` times a second.
 
-Colour limits follow the data: when a field or the scale is chosen they are the 0.5 and 99.5
-percentiles of the image; after that they only widen (to the percentiles of later images), so a
-colour keeps its meaning while the field evolves.
-
-Recorded frames (``r``) are the drawn window frames, written to DIR/gui_frames/ and encoded to
-DIR/<scene>_gui.mp4 (at ``run.fps``) when the window closes.
+Recorded frames (``r``, :mod:`tisph.apps._gui_recording`) are the drawn window frames, written
+to DIR/gui_frames/ and encoded to DIR/<scene>_gui.mp4 (at ``run.fps``) when the window closes.
 """
 from __future__ import annotations
 
@@ -36,6 +33,7 @@ from tisph.errors import BadInput
 
 from ._display import _HeldDisplay
 from ._gui_picture import WindowPicture
+from ._gui_recording import Recording
 
 log = logging.getLogger(__name__)
 
@@ -73,8 +71,7 @@ class LiveView(Observer):
         self.paused = False
         self.ended = False  # the run has ended; the window is held open
         self.step_requests = 0
-        self.recording = False
-        self.record_frames = None
+        self.recorder = Recording(ctx, self.say)
         self.gui = None
         self.size = None  # (width, height) of the window
         self.last_frame = None
@@ -123,7 +120,7 @@ class LiveView(Observer):
         t0 = time.perf_counter()
         status = "  ".join(text for on, text in ((self.paused, "PAUSED (space resumes, n steps)"),
                                                  (self.ended, "FINISHED (q closes the window)"),
-                                                 (self.recording, "REC")) if on)
+                                                 (self.recorder.on, "REC")) if on)
         frame = self.picture.compose(self.last_dt, self.rate, status)
         self.last_draw_cost = time.perf_counter() - t0
         return frame
@@ -132,8 +129,7 @@ class LiveView(Observer):
         frame = self.picture.fit(frame, self.size)
         self.last_frame = frame
         self._show(frame)
-        if self.recording:
-            self.record_frames.write(frame)
+        self.recorder.write(frame)
 
     def _show(self, frame: np.ndarray) -> None:
         # ti.GUI images are indexed [x, y] with y up; frames are [row, column] with row 0 on top
@@ -195,7 +191,7 @@ class LiveView(Observer):
             elif key == "s":
                 self._snapshot()
             elif key == "r":
-                self._toggle_recording()
+                self.recorder.toggle()
                 redraw = True
         return redraw
 
@@ -210,15 +206,6 @@ class LiveView(Observer):
             return
         for path in self.runner.write_snapshots():
             self.say(f"snapshot {path} at {self._where()}")
-
-    def _toggle_recording(self) -> None:
-        from tisph.output.video import FrameSequence
-
-        self.recording = not self.recording
-        if self.recording and self.record_frames is None:
-            self.record_frames = FrameSequence(self.ctx.out / "gui_frames")
-        self.say(f"recording {'on' if self.recording else 'off'} ({len(self.record_frames)} frames "
-                 f"in {self.record_frames.directory})")
 
     # -- the runner's hooks -------------------------------------------------------------------
     def started(self, runner) -> None:
@@ -282,26 +269,12 @@ class LiveView(Observer):
         if self.gui is not None:
             self.gui.close()
             self.gui = None
-        self._finish_recording()
-
-    def _finish_recording(self) -> None:
-        frames, self.record_frames = self.record_frames, None
-        self.recording = False
-        if frames is None or len(frames) == 0:
-            return
-        from tisph.output.video import encode_mp4
-
-        path = self.ctx.out / f"{self.ctx.scene.name}_gui.mp4"
-        try:
-            encode_mp4(frames, path, fps=self.ctx.params["run.fps"])
-            self.say(f"recording: {len(frames)} frames -> {path}")
-        except (OSError, RuntimeError, ValueError) as exc:
-            log.error("could not encode the recording %s: %s", path, exc)
+        self.recorder.finish()
 
     def close(self, hold: bool = False) -> None:
         """End the session; with ``hold`` the window stays (keys f, l, s, r work) until q / Esc."""
         if self.gui is None:
-            self._finish_recording()
+            self.recorder.finish()
             return
         if hold:
             self.paused = False

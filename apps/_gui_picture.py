@@ -1,6 +1,10 @@
 """What the live window (:mod:`tisph.apps._gui`) shows: one SPH-interpolated panel per
 formulation (:class:`tisph.output.render.Renderer`, coloured by :mod:`tisph.output.colour`), a
-colour bar whose limits follow the data (:class:`ColourLimits`), and a status strip."""
+colour bar whose limits follow the data (:class:`ColourLimits`), and a status strip.
+
+Colour limits follow the data: when a field or the scale is chosen they are the 0.5 and 99.5
+percentiles of the image; after that they only widen (to the percentiles of later images), so a
+colour keeps its meaning while the field evolves."""
 from __future__ import annotations
 
 import numpy as np

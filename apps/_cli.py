@@ -6,10 +6,10 @@
 
 Bad input gives a one-line error naming the bad value and exit status 2, before anything is
 written, and so does a run too large for the available memory (sized before it is generated,
-tisph/scenes/size.py; ``--dry-run`` prints the size and writes nothing). A run that goes
+tisph/scenes/size.py; ``--dry-run`` prints the size and writes nothing).  A run that goes
 unstable stops with a one-line diagnostic, status 1, and a summary.json whose ``status`` says
-why. SIGINT or SIGTERM stops a run at the end of its current step with a final snapshot and a
-summary.json with status "interrupted", exit status 130. Snapshots
+why.  SIGINT or SIGTERM stops a run at the end of its current step with a final snapshot and a
+summary.json with status "interrupted", exit status 130.  Snapshots
 (DIR/snapshots/snapshot_NNNN.hdf5, at the end and every --snapshot-dt) are restart files:
 --restart continues a run bit for bit (see README "Snapshots and restart").
 """

@@ -1,9 +1,9 @@
 """Interactive mode of the scene runner (``--gui``): a live window to watch, pause and steer a run.
 
-The window is Taichi's X11 GUI (``ti.GUI``). It shows the same SPH-interpolated images as the
+The window is Taichi's X11 GUI (``ti.GUI``).  It shows the same SPH-interpolated images as the
 offscreen frames (:mod:`tisph.apps._gui_picture`): one panel per formulation (``--compare``
 shows standard and energy SPH side by side, stepped together), a colour bar, and per panel t,
-step and dt, plus the field, the colour scale and the throughput in particle-steps per second. A
+step and dt, plus the field, the colour scale and the throughput in particle-steps per second.  A
 3D run shows the slice through the middle of the box in z.
 
 Keys: :data:`tisph.apps._display.KEYS` (space pauses, n steps, f and l change the field and

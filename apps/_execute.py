@@ -10,15 +10,14 @@ import sys
 import time
 from pathlib import Path
 
-from tisph.params import Parameters
-from tisph.run import Run, last_output_index
-
-from tisph.apps._errors import EXIT_INTERRUPTED, EXIT_OUTPUT, EXIT_UNSTABLE
 from tisph.errors import BadInput
 from tisph.output.outdir import OutputDirectory, scene_output_patterns
-from tisph.scenes.runs import RunContext, make_runner, restore_run, write_summary
+from tisph.params import Parameters
+from tisph.run import Run, last_output_index
 from tisph.scenes.base import Scene, run_formulations
-from tisph.scenes.runs import new_runs
+from tisph.scenes.runs import RunContext, make_runner, new_runs, restore_run, write_summary
+
+from ._errors import EXIT_INTERRUPTED, EXIT_OUTPUT, EXIT_UNSTABLE
 
 
 def _resume_frames(directory: Path, count: int):
@@ -36,6 +35,7 @@ def _resume_frames(directory: Path, count: int):
         frames._size = (width, height)  # FrameSequence has no public resume; it numbers by _paths
         frames._paths = list(kept)
     return frames
+
 
 def check_size(scene: Scene, params: Parameters, formulations: list, dry_run: bool, quiet: bool = True) -> bool:
     """Size the run of ``formulations`` before generating it (:func:`tisph.scenes.size.check_fits`,

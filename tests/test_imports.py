@@ -90,15 +90,18 @@ def test_no_module_imports_itself_through_others(graph):
     assert sorted(circles) == []
 
 
+def against_the_layers(graph) -> list:
+    """Every import of ``graph`` from one layer into another that LAYERS does not allow."""
+    return sorted(f"{name} -> {target}" for name, targets in graph.items() for target in targets
+                  if layer(target) != layer(name) and layer(target) not in LAYERS[layer(name)])
+
+
 def test_every_import_points_down_the_layers(graph):
     """Numerics import no output, run, scene or command line; the library never imports apps or
     tools; the command line never imports the tools (``tisph <tool>`` finds them by name)."""
-    wrong = sorted(f"{name} -> {target}" for name, targets in graph.items() for target in targets
-                   if layer(target) != layer(name) and layer(target) not in LAYERS[layer(name)])
-    assert wrong == []
+    assert against_the_layers(graph) == []
 
 
 def test_the_layer_check_would_catch_a_wrong_import(graph):
     bad = dict(graph, **{"tisph.numerics.kernels": graph["tisph.numerics.kernels"] | {"tisph.scenes.kh"}})
-    assert [f"{n} -> {t}" for n, ts in bad.items() for t in ts
-            if layer(t) != layer(n) and layer(t) not in LAYERS[layer(n)]] == ["tisph.numerics.kernels -> tisph.scenes.kh"]
+    assert against_the_layers(bad) == ["tisph.numerics.kernels -> tisph.scenes.kh"]

@@ -116,8 +116,10 @@ def test_compression_inside_a_shear_layer_is_weighted_by_its_share_of_the_veloci
 
 
 def test_the_indicator_near_a_pair_is_the_largest_within_the_support():
-    """store.shock_near against a brute-force maximum of store.shock over each support, on a
-    compression localised in a band (v_x = -tanh((x - 1/2) / 0.05)), periodic distances."""
+    """store.shock_near against a brute-force maximum over each support of the indicators past
+    the threshold k (the particle's own below it), on a compression localised in a band
+    (v_x = -tanh((x - 1/2) / 0.05)), periodic distances; every pair's share of the reconstruction
+    is then the one the support's full maximum gives."""
     def band(x):
         v = np.zeros_like(x)
         v[:, 0] = -np.tanh((x[:, 0] - 0.5) / 0.05)
@@ -128,10 +130,20 @@ def test_the_indicator_near_a_pair_is_the_largest_within_the_support():
     dx = x[:, None, :] - x[None, :, :]
     dx -= np.round(dx)
     within = np.linalg.norm(dx, axis=2) < h[:, None]
-    expected = np.where(within, shock[None, :], -np.inf).max(axis=1)
+    k = SimConfig().reconstruct_shock
+    spread = np.where(within & (shock[None, :] > k), shock[None, :], -np.inf).max(axis=1)
+    expected = np.maximum(shock, spread)
     assert shock.max() > 0.1 and np.sum(shock < 1e-4 * shock.max()) > 100  # a band of shocks, quiet elsewhere
+    assert np.sum((shock > 0.1 * k) & (shock <= k)) > 10  # indicators below k, not spread
     np.testing.assert_array_equal(stored["shock_near"], expected)
     assert np.sum(stored["shock_near"] > shock) > 50  # the band's neighbours inherit its indicator
+
+    def kept(near):
+        s = np.maximum(near[:, None], near[None, :])
+        return np.clip(2.0 - s / k, 0.0, 1.0)[within]
+    full = np.where(within, shock[None, :], -np.inf).max(axis=1)
+    assert np.sum(full > stored["shock_near"]) > 10  # the cheaper maximum differs from the full one ...
+    np.testing.assert_array_equal(kept(stored["shock_near"]), kept(full))  # ... in no pair's share
 
 
 @pytest.mark.parametrize("formulation", ["standard", "energy"])

@@ -179,7 +179,10 @@ class Engine:
                 if ti.static(viscous):
                     w_visc = w
                     if ti.static(reconstruct):
-                        w_visc = w - 0.5 * kept * limited_sum(project(st.gradv[i], dx, r), project(st.gradv[j], dx, r))
+                        slopes = 0.0
+                        if kept > 0.0:  # next to a shock the slopes are not read at all
+                            slopes = limited_sum(project(st.gradv[i], dx, r), project(st.gradv[j], dx, r))
+                        w_visc = w - 0.5 * kept * slopes
                     if w_visc < 0.0:
                         vij = visc.pair(i, j, dx, r, grad, c_i, c_j, w_visc)
                         for k in ti.static(range(d + 1)):
@@ -187,7 +190,10 @@ class Engine:
                 if ti.static(conducting):
                     du = st.up[i] - st.up[j]
                     if ti.static(reconstruct):
-                        du -= 0.5 * kept * limited_sum(st.gradu[i].dot(dx), st.gradu[j].dot(dx))
+                        slopes = 0.0
+                        if kept > 0.0:
+                            slopes = limited_sum(st.gradu[i].dot(dx), st.gradu[j].dot(dx))
+                        du -= 0.5 * kept * slopes
                     out[d] += cond.pair(i, j, dx, r, grad, du)
             return out
 
@@ -238,11 +244,12 @@ class Engine:
             return ti.min(ti.max(2.0 - s / k, 0.0), 1.0)
 
         @ti.func
-        def shock_pair(i, j, dx, r):
-            out = 0.0
+        def spread_shock(j, i, dx, r):
+            """Raise shock_near of the particle i whose own support holds j to j's indicator (an
+            exact float maximum, so the result does not depend on the order of the updates)."""
             if r < st.h[i]:
-                out = st.shock[j]
-            return out
+                ti.atomic_max(st.shock_near[i], st.shock[j])
+            return 0.0
 
         @ti.func
         def moment_slope_pair(i, j, dx, r):
@@ -293,7 +300,7 @@ class Engine:
         if reconstruct:
             self._moment_slope_gather = self.grid.make_gather(moment_slope_pair, add, own_support=True)
             self._kernel_slope_gather = self.grid.make_gather(kernel_slope_pair, add, own_support=True)
-            self._shock_gather = self.grid.make_gather(shock_pair, larger, own_support=True)
+            self._shock_spread = self.grid.make_gather(spread_shock, larger)
         if self.key.h_continuous:
             self._continuity_gather = self.grid.make_gather(continuous_support, larger)
         self._density_gather = self.grid.make_gather(form.density_pair, add, own_support=form.own_support_density)
@@ -471,11 +478,22 @@ class Engine:
     def shock_pass(self):
         """``store.shock_near``: the largest shock indicator within each particle's support, so
         that a pair next to a shock, where the flow already expands again, keeps the plain
-        viscosity that damps the post-shock noise (:meth:`correction_slope_pass` first)."""
+        viscosity that damps the post-shock noise (:meth:`correction_slope_pass` first).
+
+        Only indicators above the threshold k (``sph.reconstruct_shock``) are spread, from the
+        few particles that carry one to the particles whose supports hold them: a pair keeps its
+        whole reconstruction for any indicator up to k, so the smaller ones would change no pair.
+        shock_near_i is then max(s_i, max {s_j > k : r_ij < H_i}), the support's largest indicator
+        wherever that exceeds k."""
         st = self.store
+        k = st.constant("reconstruct_shock")
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):
-            st.shock_near[i] = self._shock_gather(i, st.shock[i])
+            st.shock_near[i] = st.shock[i]
+        ti.loop_config(serialize=self.serial_pairs)
+        for j in range(st.size()):
+            if st.shock[j] > k:
+                self._shock_spread(j, 0.0)
 
     @ti.kernel
     def force_pass(self):

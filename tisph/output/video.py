@@ -26,6 +26,9 @@ from tisph.output.colour import even_size
 logger = logging.getLogger(__name__)
 
 FRAME_NAME = "frame_{:05d}.png"
+#: zlib level of the frames: a KH frame encodes in 20 ms at 3 against 37 ms at Pillow's default 6,
+#: for 87 kB against 71 kB
+PNG_COMPRESS_LEVEL = 3
 _FRAME_RE = re.compile(r"^frame_(\d+)\.png$")
 
 PathLike = Union[str, os.PathLike]
@@ -101,7 +104,7 @@ class FrameSequence:
             )
         path = self.directory / FRAME_NAME.format(len(self._paths))
         with atomic_path(path, fsync=False) as tmp:  # frames are many and redrawable: no fsync each
-            iio.imwrite(tmp, frame, extension=".png")
+            iio.imwrite(tmp, frame, extension=".png", compress_level=PNG_COMPRESS_LEVEL)
         self._paths.append(path)
         return path
 

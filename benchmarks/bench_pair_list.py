@@ -31,15 +31,9 @@ def measure(n: int, repeats: int) -> dict:
     """The median seconds of each search at resolution ``n`` (module docstring)."""
     import taichi as ti
 
-    from tisph.numerics.simulation import Simulation
-    from tisph.scenes import kh
-    from tisph.scenes.runs import sim_config
+    from bench_passes import kh_simulation  # this script's own folder is on sys.path
 
-    params = kh.SCENE.parameters()
-    params.set("run.n", n)
-    sim = Simulation(kh.SCENE.build(params), sim_config(kh.SCENE, params, "energy"))
-    for _ in range(5):
-        sim.step()
+    sim = kh_simulation(n, "energy")
     st, grid = sim.store, sim.grid
 
     @ti.data_oriented
@@ -148,7 +142,7 @@ def main() -> None:
     args = parser.parse_args()
 
     from tisph import backend
-    backend.init(arch="cpu", precision="f64")
+    backend.init()
     results = [measure(int(n), args.repeats) for n in args.n.split(",")]
     for r in results:
         print(f"n = {r['n']}: {r['particles']} particles, {r['pairs_per_particle']:.1f} listed pairs per particle")

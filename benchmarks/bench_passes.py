@@ -73,18 +73,23 @@ def triad_bandwidth(repeats: int) -> float:
     return 3 * 8 * TRIAD_ENTRIES / statistics.median(times)
 
 
-def profile(n: int, formulation: str, repeats: int, bandwidth: float) -> dict:
-    """The median seconds of each pass at resolution ``n`` (module docstring)."""
+def kh_simulation(n: int, formulation: str, steps: int = 5):
+    """The KH scene at resolution ``n`` with its defaults (``tisph kh --n N``), ``steps`` steps in."""
     from tisph.scenes.runs import sim_config
     from tisph.scenes import kh
     from tisph.numerics.simulation import Simulation
 
     params = kh.SCENE.parameters()
     params.set("run.n", n)
-    state = kh.SCENE.build(params)
-    sim = Simulation(state, sim_config(kh.SCENE, params, formulation))
-    for _ in range(5):
+    sim = Simulation(kh.SCENE.build(params), sim_config(kh.SCENE, params, formulation))
+    for _ in range(steps):
         sim.step()
+    return sim
+
+
+def profile(n: int, formulation: str, repeats: int, bandwidth: float) -> dict:
+    """The median seconds of each pass at resolution ``n`` (module docstring)."""
+    sim = kh_simulation(n, formulation)
     engine, config = sim.engine, sim.config
     dt = sim.timestep()
     passes = {"neighbours": sim.grid.build,

@@ -73,7 +73,7 @@ from tisph.params import Param
 
 from tisph.scenes import grid_reference as _grid_reference
 from tisph.scenes.base import Scene
-from tisph.scenes.outputs import Diagnostic, Frames, time_list
+from tisph.scenes.outputs import Diagnostic, Frames, time_in_series, time_list
 
 log = logging.getLogger(__name__)
 
@@ -181,13 +181,10 @@ def fraction_series(run) -> tuple:
 def fraction_at(times, fractions, t: float):
     """The fraction at time ``t``, linear between output times; None outside the series' range."""
     times = np.asarray(times, dtype=np.float64)
-    fractions = np.asarray(fractions, dtype=np.float64)
-    if times.size == 0:
+    t = time_in_series(times, t)
+    if t is None:
         return None
-    tol = 1e-9 * max(1.0, abs(t))
-    if t < times[0] - tol or t > times[-1] + tol:
-        return None
-    return float(np.interp(min(max(t, times[0]), times[-1]), times, fractions))
+    return float(np.interp(t, times, np.asarray(fractions, dtype=np.float64)))
 
 
 def report_times(params) -> list:

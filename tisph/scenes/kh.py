@@ -66,7 +66,7 @@ from tisph.params import Param
 
 from tisph.scenes import grid_reference as _grid_reference
 from tisph.scenes.base import Scene
-from tisph.scenes.outputs import Diagnostic, Frames, time_list
+from tisph.scenes.outputs import Diagnostic, Frames, time_in_series, time_list
 
 log = logging.getLogger(__name__)
 
@@ -109,12 +109,10 @@ def amplitude_at(times, amplitudes, t: float):
     """M at time ``t``, linear in log M between output times; None outside the series' range."""
     times = np.asarray(times, dtype=np.float64)
     amplitudes = np.asarray(amplitudes, dtype=np.float64)
-    if times.size == 0:
-        return None
     tol = 1e-9 * max(1.0, abs(t))
-    if t < times[0] - tol or t > times[-1] + tol:
+    t = time_in_series(times, t)
+    if t is None:
         return None
-    t = min(max(t, times[0]), times[-1])
     k = int(np.argmin(np.abs(times - t)))
     if abs(times[k] - t) <= tol or times.size == 1:
         return float(amplitudes[k])

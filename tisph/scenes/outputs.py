@@ -33,6 +33,17 @@ def time_list(params, key: str) -> list:
     return values
 
 
+def time_in_series(times, t: float) -> Optional[float]:
+    """``t`` clamped into the range of the output ``times``, or None when it lies outside them by
+    more than 1e-9 max(1, |t|) (or there are none): where a series' value at t can be interpolated."""
+    if len(times) == 0:
+        return None
+    tol = 1e-9 * max(1.0, abs(t))
+    if t < times[0] - tol or t > times[-1] + tol:
+        return None
+    return min(max(t, times[0]), times[-1])
+
+
 def _recorded(name: str) -> Callable:
     def series(run, params):
         points = run.series.get(name, [])

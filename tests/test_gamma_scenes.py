@@ -67,6 +67,17 @@ def test_bad_material_input_is_refused_in_one_line_before_any_work(setting, mess
     assert not out.exists()
 
 
+def test_the_swift_export_names_the_gammas_it_cannot_hand_over(tmp_path, capsys):
+    """SWIFT's planetary equation of state has one ideal gas (docs/materials.md): two gammas are
+    refused in one line, and nothing is written."""
+    out = tmp_path / "swift"
+    assert main(gamma_contact.SCENE, ["--export-swift", str(out), "--n", "50"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --export-swift: SWIFT's planetary equation of state has one ideal gas")
+    assert "gamma 1.4 | 1.667" in err and "\n" not in err
+    assert not out.exists()
+
+
 def test_a_one_material_scene_has_no_material_keys_or_ids():
     from tisph.scenes import sod
 

@@ -4,8 +4,9 @@
         [--formulations standard,energy,...] [--rungs N,N,...] [--time wall|step]
         [--separate-processes] [--resume] [--timeout S]
 
-For each scene (sod, contact, square, kh / blob where their modules exist, gamma_sod and
-gamma_contact) a resolution ladder of ``--n`` rungs runs for each formulation, in this process through
+For each scene (sod, contact, square, kh / blob where their modules exist, gamma_sod,
+gamma_contact, gamma_square and shock_bubble) a resolution ladder of ``--n`` rungs runs for each
+formulation, in this process through
 :func:`tisph.apps.__main__.main` (the scene's command line: ``--formulation F --n N --out
 DIR/runs/<scene>/<F>/n<N> --no-frames``).  Before each rung a warm-up run of the same command
 with ``--max-steps 1`` compiles whatever the rung needs (tisph.numerics.engine shares compiled engines
@@ -23,6 +24,9 @@ Error and wall time come from each run's summary.json.  The error of a scene (``
 * gamma_sod: L1 of rho against the exact two-material Riemann solution (gamma 1.4 | 5/3) at t = 0.2;
 * gamma_contact: max |P/P0 - 1| at t = 1 of air against a helium-like gas at rest (the initial state);
 * square: mean |rho - rho_exact| at t = 2 (rho_l1 of tisph.ics.square.square_error; v_rms too);
+* gamma_square: the same with gamma 1.4 inside the square and 5/3 outside (docs/materials.md);
+* shock_bubble: |V_ui / V_QK - 1|, the helium's upstream-interface velocity against Quirk & Karni's
+  (1996) computed one (docs/materials.md);
 * kh: the density field's L1 against the shipped grid reference at t = 1.5 (``field_l1_t1.5``,
   docs/reference.md), and |M(1.5) / M_finest(1.5) - 1| against the finest rung of the same
   formulation (from the rung's amplitude.csv); summary.json keeps |M(1.5) / 0.148 - 1|;
@@ -144,7 +148,13 @@ PLANS = (
               "exact two-material Riemann solution (gamma 1.4 | 5/3), volume-weighted L1 of rho over "
               "[0.5, 1.5], t = 0.2", quick_t_end=0.1),
     ScenePlan("gamma_contact", 1, (125, 250, 500, 1000), (32, 128, 512), "max_dP",
-              "initial state: max |P/P0 - 1| at t = 1 (air | helium-like gas, 1 : 0.138)", quick_t_end=0.2))
+              "initial state: max |P/P0 - 1| at t = 1 (air | helium-like gas, 1 : 0.138)", quick_t_end=0.2),
+    ScenePlan("gamma_square", 2, (16, 24, 32, 48), (8, 16, 32), "rho_l1",
+              "initial state: mean |rho - rho_exact| at t = 2 (the square test, gamma 1.4 inside, 5/3 "
+              "outside)", quick_t_end=0.2),
+    ScenePlan("shock_bubble", 2, (12, 18, 27, 36), (9, 12, 16), "rel_error_V_ui",
+              "Quirk & Karni's (1996) computed velocity of the helium's upstream interface: "
+              "|V_ui / V_QK - 1| at t = 1.8 D / c0", quick_t_end=0.3))
 
 
 def available_plans() -> list:
@@ -299,7 +309,7 @@ def rung_error(rung: Rung) -> Optional[float]:
     if rung.plan.error is None:
         return vs_finest(rung)
     value = rung.summary.get("errors", {}).get(rung.plan.error) if rung.summary else None
-    return float(value) if value is not None else None
+    return abs(float(value)) if value is not None else None  # a signed relative error by its size
 
 
 def vs_finest(rung: Rung) -> Optional[float]:

@@ -198,8 +198,10 @@ def export(directory, *, name: str, state: ParticleState, config, t_end: float, 
     from tisph.output.atomic import atomic_write_text
 
     if config.multi_material:
-        raise ValueError(f"--export-swift: SWIFT's hydro schemes apply one adiabatic index, and this run "
-                         f"has {len(config.material_table)} materials of their own gamma; not exported")
+        gammas = " | ".join(f"{eos.gamma:.4g}" for eos in config.material_table)
+        raise ValueError(f"--export-swift: SWIFT's planetary equation of state has one ideal gas (material "
+                         f"0, gamma from --with-adiabatic-index) and no other, so this run's gases of gamma "
+                         f"{gammas} cannot be handed over (docs/materials.md); not exported")
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     warnings: list = []

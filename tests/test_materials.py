@@ -30,14 +30,14 @@ def test_bad_equations_of_state_refused():
 
 
 def test_material_parameters_and_table():
-    declared = eos.material_parameters(2, (1.4, 5.0 / 3.0))
-    assert list(declared) == ["eos1.gamma"]
-    params = Parameters({"eos.gamma": 1.4, "eos1.gamma": 5.0 / 3.0})
+    declared = eos.material_parameters((eos.IdealGas(1.4), eos.IdealGas(5.0 / 3.0)))
+    assert list(declared) == ["eos1.gamma"] and declared["eos1.gamma"].default == 5.0 / 3.0
+    params = Parameters({"eos.gamma": 1.4, "eos1.gamma": 1.5})
     table = eos.material_table(params, 2)
-    assert table == (eos.IdealGas(1.4), eos.IdealGas(5.0 / 3.0))
+    assert table == (eos.IdealGas(1.4), eos.IdealGas(1.5))
     array = eos.table_array(table)
     assert array.shape == (eos.MAX_MATERIALS, len(eos.TABLE_COLUMNS))
-    assert array[1, eos.TABLE_COLUMNS.index("gamma_minus_1")] == 5.0 / 3.0 - 1.0
+    assert array[1, eos.TABLE_COLUMNS.index("gamma_minus_1")] == 1.5 - 1.0
 
 
 # -- the engine with several materials -------------------------------------------------------------
@@ -151,7 +151,7 @@ def test_bad_material_input_is_refused_in_one_line(monkeypatch):
         SimConfig(materials=({"kind": "stiff", "gamma": 1.4},))
     with pytest.raises(ValueError, match="gamma > 1"):
         SimConfig(materials=(AIR, {"kind": "ideal", "gamma": 0.9}))
-    with pytest.raises(ValueError, match="material 0 is the ideal gas of gamma"):
+    with pytest.raises(ValueError, match="material 0 has gamma = 1.4, not IdealGas"):
         SimConfig(gamma=1.4, materials=(HELIUM, AIR)).validate()
     monkeypatch.setattr(FORMULATIONS["standard"], "equations_of_state", ("stiffened",))
     with pytest.raises(ValueError, match="takes the equations of state stiffened, not material 0's 'ideal'"):

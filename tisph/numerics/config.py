@@ -8,6 +8,7 @@ from typing import Any, Mapping
 
 from tisph.numerics.conductivity import CONDUCTIVITY_SIGNALS
 from tisph.numerics.eos import MAX_MATERIALS, IdealGas, as_material
+from tisph.numerics.eos import stiff as eos_stiff
 from tisph.numerics.formulations import FORMULATIONS, formulation_class
 from tisph.numerics.kernels import KERNEL_NAMES, get_kernel
 from tisph.params import Param
@@ -19,6 +20,7 @@ each particle counts 1 / kappa_j, its phase weight (tisph.numerics.phase; energy
 formulations)."""
 GRADIENTS = ("kernel", "linear")
 RECONSTRUCTIONS = ("none", "linear")
+WEIGHTS = ("energy", "lagged")
 
 
 def _declared(default, help: str, section: str = "sph", **declaration):
@@ -93,6 +95,14 @@ class SimConfig:
         0.01, "with reconstruct = linear: the reconstruction fades out, and the plain viscosity acts, "
         "where a particle within a pair's supports compresses faster than this (-div v H / c, weighted "
         "by the compression's share of grad v; gone at twice it): shocks (docs/physics.md)", above=0.0)
+    weight: str = _declared(
+        "energy", "the energy form's volume weight x_j, y_i = sum_j x_j W_ij and V_i = x_i / y_i: energy, "
+        "(gamma_j - 1) m_j u_j (Makino 2010), or lagged, P_j^alpha V_j with P_j and V_j = x_j / y_j from "
+        "the previous step (P_i then from the equation of state at m_i / V_i; docs/materials.md)",
+        choices=WEIGHTS)
+    weight_alpha: float = _declared(
+        1.0, "with weight = lagged: the exponent alpha of x_j = P_j^alpha V_j (1: the pressure, 0: the "
+        "volume alone)", at_least=0.0, at_most=1.0)
     materials: tuple = ()  # the equations of state of materials 0 .. N-1 (tisph.numerics.eos)
 
     def __post_init__(self):
@@ -107,6 +117,11 @@ class SimConfig:
     def multi_material(self) -> bool:
         """Whether the particles carry material ids (more than one material)."""
         return len(self.materials) > 1
+
+    @property
+    def stiff(self) -> bool:
+        """Whether a material has a stiffness p_inf > 0 (a stiffened gas, compiled into the kernels)."""
+        return self.multi_material and eos_stiff(self.materials)
 
     @property
     def uses_correction(self) -> bool:
@@ -143,9 +158,14 @@ class SimConfig:
             raise ValueError(f"{name('h_continuous')} and {name('fixed_h')} exclude each other")
         if len(self.materials) > MAX_MATERIALS:
             raise ValueError(f"a run has at most {MAX_MATERIALS} materials, got {len(self.materials)}")
-        if self.materials and self.materials[0] != IdealGas(self.gamma):
-            raise ValueError(f"material 0 is the ideal gas of {name('gamma')} = {self.gamma}, "
-                             f"not {self.materials[0]}")
+        if self.materials and self.materials[0].gamma != self.gamma:
+            raise ValueError(f"material 0 has {name('gamma')} = {self.gamma}, not {self.materials[0]}")
+        if self.weight != "energy" and self.formulation != "energy":
+            raise ValueError(f"{name('weight')} {self.weight!r} is the energy form's, "
+                             f"not {self.formulation!r}'s")
+        if self.stiff and self.h_from == "phase":
+            raise ValueError(f"{name('h_from')} 'phase' takes its weights from ideal gases: this run has a "
+                             f"stiffened gas")
         for k, eos in enumerate(self.material_table):
             if eos.kind not in form_cls.equations_of_state:
                 raise ValueError(f"formulation {self.formulation!r} takes the equations of state "

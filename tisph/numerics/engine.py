@@ -64,6 +64,8 @@ class EngineKey:
     reconstruct: str = "none"
     conductivity_signal: str = "pressure"  # the conductivity's signal speed (only when conducting)
     materials: bool = False  # more than one material: a material id per particle (tisph.numerics.eos)
+    stiff: bool = False  # a stiffened gas among the materials (p_inf compiled in)
+    weight: str = "energy"  # the energy form's volume weight (SimConfig.weight)
 
     @classmethod
     def of(cls, config, dim: int, n: int, track_candidates: bool = False) -> "EngineKey":
@@ -80,7 +82,8 @@ class EngineKey:
                    track_candidates=bool(track_candidates), serial=backend.serial_loops(n),
                    gradient=config.gradient, reconstruct=config.reconstruct,
                    conductivity_signal=(config.conductivity_signal if config.conductivity > 0.0
-                                        else "pressure"), materials=config.multi_material)
+                                        else "pressure"), materials=config.multi_material,
+                   stiff=config.stiff, weight=config.weight)
 
 
 @ti.data_oriented
@@ -106,11 +109,12 @@ class Engine:
                                         curl=key.curl, alpha=key.switch,
                                         linear_gradient=key.gradient == "linear",
                                         reconstruct=key.reconstruct == "linear", phase=key.h_from == "phase",
-                                        materials=key.materials)
+                                        materials=key.materials, stiff=key.stiff,
+                                        weight=key.weight != "energy")
         self.kernel = get_kernel(key.kernel, key.dim)
         # gamma, eta and the coefficients below are placeholders until configure()
         self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h,
-                             h_from=key.h_from, gradient=key.gradient)
+                             h_from=key.h_from, gradient=key.gradient, weight=key.weight)
         self.visc = MonaghanViscosity(st, 1.0, 3.0, key.curl, alpha_min=0.1 if key.switch else None,
                                       serial=key.serial) if key.viscous else None
         self.cond = PriceConductivity(st, 1.0, key.conductivity_signal) if key.conducting else None
@@ -131,6 +135,7 @@ class Engine:
         self.grid.reset()
         self.grid.cell_fraction = float(config.cell_fraction)
         self.form.configure(config.gamma, config.eta)
+        self.store.set_constants(weight_alpha=config.weight_alpha)
         if self.key.materials:
             self.store.set_materials(table_array(config.material_table))
         if self.visc is not None:

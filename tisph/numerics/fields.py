@@ -14,7 +14,7 @@ from typing import Callable, Optional, Tuple, Union
 
 NONE, LENGTH, SPEED, ACCELERATION = (0, 0, 0, 0, 0), (0, 1, 0, 0, 0), (0, 1, -1, 0, 0), (0, 1, -2, 0, 0)
 RATE, MASS, DENSITY, PRESSURE = (0, 0, -1, 0, 0), (1, 0, 0, 0, 0), (1, -3, 0, 0, 0), (1, -1, -2, 0, 0)
-SPECIFIC_ENERGY, ENERGY_RATE = (0, 2, -2, 0, 0), (0, 2, -3, 0, 0)
+SPECIFIC_ENERGY, ENERGY_RATE, VOLUME = (0, 2, -2, 0, 0), (0, 2, -3, 0, 0), (0, 3, 0, 0, 0)
 
 
 def energy_a_scale(gamma: float) -> float:  # a specific energy's and its rate's
@@ -32,7 +32,7 @@ def sound_speed_a_scale(gamma: float) -> float:
 #: The groups the grid's sort carries, in its order: vectors, scalars that outlive a step, ids.
 CARRY_GROUPS = ("kinematic", "persistent", "ids")
 #: The store options a field's allocation can depend on ("always": every store).
-ALLOCATIONS = ("always", "curl", "alpha", "phase", "correction", "reconstruct", "materials")
+ALLOCATIONS = ("always", "curl", "alpha", "phase", "correction", "reconstruct", "materials", "weight")
 
 
 @dataclass(frozen=True)
@@ -103,6 +103,9 @@ PARTICLE_FIELDS = (
     F("material", "Material ids of the particles: their rows of the run's material table (equation of "
       "state and its parameters, tisph.numerics.eos; runs of more than one material)", "MaterialIDs",
       dtype="i32", when="materials", carry="persistent", role="state", comoving=False),
+    F("volume", "Volumes V_i = x_i / y_i of the particles from their last density pass, from which the "
+      "next step's lagged volume weights are taken (sph.weight = lagged, docs/materials.md)", "Volumes",
+      VOLUME, 3.0, when="weight", carry="persistent", role="state"),
     F("scratch", "Scratch of the smoothing-length iteration"),
     F("h_next", "The last Newton proposals for the kernel support radii H (the next step starts its "
       "smoothing-length iteration from them)", "KernelSupportProposals", LENGTH, 1.0, role="derived",

@@ -19,10 +19,10 @@ from tisph.numerics.eos import MAX_MATERIALS, TABLE_COLUMNS
 from tisph.numerics.state import ParticleState
 
 CONSTANTS = ("gamma_minus_1", "gamma_gamma_minus_1", "support_target", "cfl", "acc_cfl", "u_floor",
-             "alpha", "beta", "alpha_min", "alpha_decay", "alpha_u", "reconstruct_shock")
+             "alpha", "beta", "alpha_min", "alpha_decay", "alpha_u", "reconstruct_shock", "weight_alpha")
 """The run's scalar parameters the kernels read (gamma - 1, gamma (gamma - 1), (2 eta)^d, the
 time-step factors, the energy floor, the viscosity and conductivity coefficients and the
-reconstruction's shock threshold): one field, so
+reconstruction's shock threshold, the pressure weight's exponent): one field, so
 a new run sets them without recompiling anything (tisph.numerics.engine)."""
 _CONSTANT_SLOT = {name: k for k, name in enumerate(CONSTANTS)}
 _INT_TYPES = (ti.i8, ti.i32, ti.i64)
@@ -44,7 +44,7 @@ class ParticleStore:
 
     def __init__(self, n: int, dim: int, *, fields: tuple = (), curl: bool = False, alpha: bool = False,
                  linear_gradient: bool = False, reconstruct: bool = False, phase: bool = False,
-                 materials: bool = False, capacity: int = 0):
+                 materials: bool = False, stiff: bool = False, weight: bool = False, capacity: int = 0):
         if n <= 0:
             raise ValueError(f"a store needs at least one particle, got {n}")
         if dim not in (1, 2, 3):
@@ -61,8 +61,13 @@ class ParticleStore:
         self._constants = np.zeros(len(CONSTANTS))
         self._transfers = {}  # names -> (kernel, layout, real columns, int columns)
         self.has_curl = curl
+        # stiff: a material table with a stiffened gas (p_inf > 0, tisph.numerics.eos), compiled in;
+        # weight: the energy form's lagged volume weight and its stored volumes (sph.weight = lagged)
+        if stiff and not materials:
+            raise ValueError("a stiffened gas needs the material table (a run of several materials)")
+        self.stiff = stiff
         allocated = {"always": True, "curl": curl, "alpha": alpha, "phase": phase, "reconstruct": reconstruct,
-                     "correction": linear_gradient or reconstruct, "materials": materials}
+                     "correction": linear_gradient or reconstruct, "materials": materials, "weight": weight}
         # with several materials, each one's row of constants (tisph.numerics.eos.TABLE_COLUMNS)
         self.material_table = ti.field(real, (MAX_MATERIALS, len(TABLE_COLUMNS))) if materials else None
         types = {"real": real, "i8": ti.i8, "i32": ti.i32, "i64": ti.i64}

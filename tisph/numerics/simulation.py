@@ -24,7 +24,7 @@ from tisph.numerics.eos import per_particle
 from tisph.numerics.integrator import GUARD_MEANING, GUARD_NAMES, InstabilityError
 from tisph.numerics.neighbours import GridError
 from tisph.numerics.phase import phase_weights
-from tisph.numerics.state import ParticleState
+from tisph.numerics.state import OPTIONAL, ParticleState
 
 log = logging.getLogger(__name__)
 
@@ -123,6 +123,11 @@ class Simulation:
             raise ValueError(f"internal energies must be positive (min {state.u.min():.4g})")
         if np.any(state.h <= 0):
             raise ValueError(f"support radii must be positive (min {state.h.min():.4g})")
+        if self.config.weight != "energy" and state.volume is None:
+            raise ValueError(f"sph.weight = {self.config.weight} starts from the particle volumes of the "
+                             f"initial state, and this one has none (its initial conditions give none)")
+        if state.volume is not None and not np.all(state.volume > 0):
+            raise ValueError(f"particle volumes must be positive (min {state.volume.min():.4g})")
         materials = len(self.config.material_table)
         if self.config.multi_material and state.material is None:
             raise ValueError(f"the run has {materials} materials but the state carries no material ids")
@@ -207,6 +212,11 @@ class Simulation:
         self.engine.force_pass()
         self.stats.seconds["force"] += _time.perf_counter() - t0
 
+    def _update_volumes(self) -> None:
+        """The lagged weight's volumes after the force pass, this pass's x_i / y_i (docs/materials.md)."""
+        if self.config.weight == "lagged":
+            self.engine.form.update_volumes()
+
     def _close(self, half_dt: float) -> None:
         dt_next, bad, guard_total = self.integrator.close(half_dt)
         if bad >= 0:
@@ -243,6 +253,7 @@ class Simulation:
             self.store.put("kappa", phase_weights(w, a["P"], self.config.h_phase_max))
             self._density()
         self._forces()
+        self._update_volumes()
         self._close(0.0)
         self._initialised = True
         self.initial_totals = self.totals()
@@ -281,6 +292,7 @@ class Simulation:
             # backward Euler over the step with this density pass's div v and c (new time level)
             self.visc.evolve(dt)
         self._forces()
+        self._update_volumes()
         t0 = _time.perf_counter()
         self.time += dt
         self.stats.steps += 1
@@ -300,11 +312,10 @@ class Simulation:
         The next step's stable counting sort starts from this order, and every gather sums in
         it, so a restart must load the particles in this order to repeat the run bit for bit.
         """
-        names = ("x", "v", "m", "u", "h", "ids") + (("material",) if self.config.multi_material else ())
-        a = self.store.arrays(names)
+        a = self.store.arrays(("x", "v", "m", "u", "h", "ids") + OPTIONAL)  # the optional ones it holds
         return ParticleState(x=a["x"].reshape(self.n, self.dim), v=a["v"].reshape(self.n, self.dim),
                              m=a["m"], u=a["u"], h=a["h"], box=np.array(self.box), ids=a["ids"],
-                             time=self.time, material=a.get("material"))
+                             time=self.time, **{name: a.get(name) for name in OPTIONAL})
 
     # -- restart ------------------------------------------------------------------------------
     def _restart_field_names(self) -> tuple:

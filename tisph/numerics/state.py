@@ -14,6 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+#: The per-particle arrays a state holds only where its run has them (None otherwise).
+OPTIONAL = ("material", "volume")
+
 
 @dataclass
 class ParticleState:
@@ -28,6 +31,8 @@ class ParticleState:
     time : simulated time.
     material : (N,) int32 material ids (rows of the run's material table, tisph.numerics.eos), or
         None: every particle is material 0.
+    volume : (N,) float particle volumes V_i = m_i / rho_i (the energy form's pressure weight starts
+        from them, ``sph.weight = pressure``), or None where the initial conditions give none.
     """
 
     x: np.ndarray
@@ -40,6 +45,7 @@ class ParticleState:
     time: float = 0.0
     extra: dict = field(default_factory=dict)
     material: np.ndarray = None
+    volume: np.ndarray = None
 
     def __post_init__(self):
         self.x = np.ascontiguousarray(np.atleast_2d(np.asarray(self.x, dtype=np.float64)))
@@ -58,6 +64,8 @@ class ParticleState:
         self.ids = np.asarray(self.ids, dtype=np.int64).reshape(n)
         if self.material is not None:
             self.material = np.asarray(self.material, dtype=np.int32).reshape(n)
+        if self.volume is not None:
+            self.volume = np.ascontiguousarray(np.asarray(self.volume, dtype=np.float64).reshape(n))
         if self.box.shape != (d,):
             raise ValueError(f"box has {self.box.size} lengths but positions are {d}-dimensional")
 
@@ -74,7 +82,7 @@ class ParticleState:
             x=self.x.copy(), v=self.v.copy(), m=self.m.copy(), u=self.u.copy(),
             h=self.h.copy(), box=self.box.copy(), ids=self.ids.copy(), time=self.time,
             extra={k: np.array(v, copy=True) for k, v in self.extra.items()},
-            material=None if self.material is None else self.material.copy(),
+            **{name: _apply(getattr(self, name), np.copy) for name in OPTIONAL},
         )
 
     def sorted_by_id(self) -> "ParticleState":
@@ -84,8 +92,13 @@ class ParticleState:
             x=self.x[order], v=self.v[order], m=self.m[order], u=self.u[order],
             h=self.h[order], box=self.box.copy(), ids=self.ids[order], time=self.time,
             extra={k: np.asarray(v)[order] for k, v in self.extra.items()},
-            material=None if self.material is None else self.material[order],
+            **{name: _apply(getattr(self, name), lambda a: a[order]) for name in OPTIONAL},
         )
+
+
+def _apply(array, function):
+    """``function(array)``, None for None (an optional field a state does not hold)."""
+    return None if array is None else function(array)
 
 
 def support_radius(volume: np.ndarray, eta: float, dim: int) -> np.ndarray:

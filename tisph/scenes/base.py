@@ -89,7 +89,7 @@ class Scene:
     scene's own "scene.key" parameters and any overrides of the sph.* / eos.* / run.* defaults.
     ``materials``, where a scene has more than one, are the default equations of state of its
     materials 0 .. N-1 (tisph.numerics.eos): material 0's ``eos.gamma`` and the declared
-    ``eos1.gamma``, ... take their defaults from them, and the run's material table
+    ``eos1.gamma``, ``eos1.p_inf``, ... take their defaults from them, and the run's material table
     (:meth:`material_table`) from those parameters; a scene of one material declares none and
     runs the one ideal gas of ``eos.gamma`` (docs/physics.md, "Several materials").
     """
@@ -126,9 +126,8 @@ class Scene:
         merged = dict(SPH_PARAMETERS)
         merged.update(RUN_PARAMETERS)
         if len(self.materials) > 1:
-            gammas = tuple(material.gamma for material in self.materials)
-            merged["eos.gamma"] = replace(merged["eos.gamma"], default=gammas[0])
-            merged.update(eos.material_parameters(len(gammas), gammas))
+            merged["eos.gamma"] = replace(merged["eos.gamma"], default=self.materials[0].gamma)
+            merged.update(eos.material_parameters(self.materials))
         for key, value in self.defaults.items():
             # a scene's own key comes as a Param; a plain value overrides a common key's default
             # (keeping the common key's meaning and range: one declaration of each)

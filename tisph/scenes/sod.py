@@ -19,17 +19,21 @@ from tisph.scenes.base import Scene
 from tisph.scenes.tube import particle_fields, tube_materials, write_profile_plot
 
 WINDOW = (0.5, 1.5)
+#: Sod's (1978) states (rho, v, P).
+SOD_LEFT, SOD_RIGHT = RiemannState(1.0, 0.0, 1.0), RiemannState(0.125, 0.0, 0.1)
 
 
-def state_parameters(scene: str) -> dict:
-    """The two states' declarations ``<scene>.rho_left`` ... ``<scene>.v_right``, Sod's by default."""
-    return {
-        f"{scene}.rho_left": Param(1.0, "density of the left state, x in [0, 1)", above=0.0),
-        f"{scene}.p_left": Param(1.0, "pressure of the left state", above=0.0),
-        f"{scene}.v_left": Param(0.0, "velocity of the left state", any_sign=True),
-        f"{scene}.rho_right": Param(0.125, "density of the right state, x in [1, 2)", above=0.0),
-        f"{scene}.p_right": Param(0.1, "pressure of the right state", above=0.0),
-        f"{scene}.v_right": Param(0.0, "velocity of the right state", any_sign=True)}
+def state_parameters(scene: str, left: RiemannState = SOD_LEFT, right: RiemannState = SOD_RIGHT,
+                     sides=("the left state", "the right state"), where=("x in [0, 1)", "x in [1, 2)"),
+                     units=("", "", "")) -> dict:
+    """The two states' declarations ``<scene>.rho_left`` ... ``<scene>.v_right``, Sod's by default;
+    ``units`` the suffixes of the density's, pressure's and velocity's meanings."""
+    out = {}
+    for side, state, name, place in zip(("left", "right"), (left, right), sides, where):
+        out[f"{scene}.rho_{side}"] = Param(state.rho, f"density of {name}, {place}{units[0]}", above=0.0)
+        out[f"{scene}.p_{side}"] = Param(state.P, f"pressure of {name}{units[1]}", above=0.0)
+        out[f"{scene}.v_{side}"] = Param(state.v, f"velocity of {name}{units[2]}", any_sign=True)
+    return out
 
 
 def states(params, scene: str = "sod") -> tuple:

@@ -11,8 +11,8 @@ from tisph.scenes.profiles import plot_profiles
 
 
 def tube_materials(params) -> Optional[tuple]:
-    """The (left, right) equations of state of a tube of two materials (``eos.gamma`` on the
-    left, ``eos1.gamma`` on the right), or None for a tube of one gas (``eos.gamma``)."""
+    """The (left, right) equations of state of a tube of two materials (material 0, ``eos.*``, on
+    the left, material 1, ``eos1.*``, on the right), or None for a tube of one gas (``eos.gamma``)."""
     return eos.material_table(params, 2) if "eos1.gamma" in params else None
 
 

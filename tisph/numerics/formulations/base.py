@@ -52,7 +52,8 @@ class SymmetrisedFormulation:
     equations_of_state = ("ideal",)
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
-                 curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel"):
+                 curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel",
+                 weight: str = "energy"):
         self.store = store
         # "linear": kernel gradients replaced by the integral approach's C_i x_ji W(r, H_i)
         self.linear = gradient == "linear"
@@ -61,6 +62,10 @@ class SymmetrisedFormulation:
         self.dim = store.dim
         # several materials: gamma from each particle's row of the material table (compiled in)
         self.materials = store.material is not None
+        # a stiffened gas among them: P = (gamma - 1) rho u - gamma p_inf, c^2 = gamma (P + p_inf) / rho
+        self.stiff = store.stiff
+        # the energy form's volume weight (SimConfig.weight): energy, pressure or lagged
+        self.weight = weight
         self.configure(gamma, eta)
         self.curl = bool(curl)
         self.ncurl = 0 if not curl else (1 if self.dim == 2 else 3)
@@ -217,11 +222,29 @@ class SymmetrisedFormulation:
 
     @ti.func
     def sound_speed(self, i):
-        """c_i = sqrt(gamma_i (gamma_i - 1) u_i) for the ideal gas, gamma_i that of i's material."""
-        gg = self.store.constant("gamma_gamma_minus_1")
-        if ti.static(self.materials):
-            gg = self.store.material_constant(i, "gamma_gamma_minus_1")
-        return ti.sqrt(gg * ti.max(self.store.up[i], 0.0))
+        """c_i = sqrt(gamma_i (gamma_i - 1) u_i) for the ideal gas, gamma_i that of i's material; with
+        a stiffened gas c_i^2 = gamma_i (P_i + p_inf,i) / rho_i from the particle's pressure and
+        density (tisph.numerics.eos.StiffenedGas)."""
+        c = 0.0
+        if ti.static(self.stiff):
+            st = self.store
+            c2 = st.material_constant(i, "gamma") * (st.P[i] + st.material_constant(i, "p_inf")) / st.rho[i]
+            c = ti.sqrt(ti.max(c2, 0.0))
+        else:
+            gg = self.store.constant("gamma_gamma_minus_1")
+            if ti.static(self.materials):
+                gg = self.store.material_constant(i, "gamma_gamma_minus_1")
+            c = ti.sqrt(gg * ti.max(self.store.up[i], 0.0))
+        return c
+
+    @ti.func
+    def eos_pressure(self, i, rho, u):
+        """P of particle i's material at density ``rho`` and energy ``u``: (gamma_i - 1) rho u, less
+        gamma_i p_inf,i for a stiffened gas (tisph.numerics.eos)."""
+        P = self.gamma_minus_1(i) * rho * u
+        if ti.static(self.stiff):
+            P -= self.store.material_constant(i, "gamma_p_inf")
+        return P
 
 
 OMEGA_MIN = 0.1
@@ -264,11 +287,12 @@ class GatherFormulation(SymmetrisedFormulation):
         return h_from == "formulation" or (h_from == "phase" and cls.supports_phase)
 
     def __init__(self, store: ParticleStore, kernel: SmoothingKernel, gamma: float, eta: float,
-                 curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel"):
+                 curl: bool, fixed_h: bool = False, h_from: str = "formulation", gradient: str = "kernel",
+                 weight: str = "energy"):
         if not self.accepts_h_from(h_from):
             raise ValueError(f"h_from {h_from!r}: the grad-h terms of {self.name!r} assume its own "
                              "H prescription")
-        super().__init__(store, kernel, gamma, eta, curl, fixed_h, gradient=gradient)
+        super().__init__(store, kernel, gamma, eta, curl, fixed_h, gradient=gradient, weight=weight)
         self.phase_h = h_from == "phase"
         self.extra_offset = 3 + self.ncurl
         self.density_width = 4 + self.ncurl + self.n_extra

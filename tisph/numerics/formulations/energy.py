@@ -31,8 +31,6 @@ gamma into the sums and the pair terms (:meth:`EnergySPH.materials_force_pair`; 
 "Several materials").  f_ij grows without bound as u_j -> 0 next to a hot particle: the known weak
 spot of pressure-energy SPH at strong contrasts of u.
 """
-from __future__ import annotations
-
 import taichi as ti
 
 from tisph.numerics.formulations.base import ENERGY_DENSITY, GatherFormulation
@@ -41,6 +39,7 @@ from tisph.numerics.formulations.base import ENERGY_DENSITY, GatherFormulation
 @ti.data_oriented
 class EnergySPH(GatherFormulation):
     name = "energy"
+    equations_of_state = ("ideal", "stiffened")
     description = "Energy form SPH (Makino 2010) with grad-h terms: pressure-energy SPH, Hopkins 2013"
     particle_fields = (ENERGY_DENSITY, GatherFormulation.GRADH)
     supports_phase = True
@@ -58,17 +57,37 @@ class EnergySPH(GatherFormulation):
     def target_weight(self, i):
         return 1.0
 
+    @property
+    def general(self) -> bool:
+        """Whether P_i comes from the equation of state at rho_i = m_i y_i / x_i rather than being
+        y_i itself: the seed's weight with a stiffened gas, or the lagged weight (docs/materials.md)."""
+        return (self.stiff and self.weight == "energy") or self.weight == "lagged"
+
+    @property
+    def weighted(self) -> bool:
+        """Whether the sums are y_i = sum_j x_j W_ij rather than q_i (several materials, or a weight
+        from stored volumes)."""
+        return self.materials or self.weight != "energy"
+
     @ti.func
     def pressure_weight(self, j):
-        """x_j = (gamma_j - 1) m_j u_j, the weight of j in Pbar (with several materials)."""
+        """x_j (docs/materials.md, "A liquid among gases"): (gamma_j - 1) m_j u_j, the weight of j in
+        Pbar (several materials), or with sph.weight = lagged P_j^alpha V_j, P_j of j's material at
+        m_j / V_j and u_j, V_j = x_j / y_j of j's last density pass (store.volume)."""
         st = self.store
-        return self.gamma_minus_1(j) * st.m[j] * st.up[j]
+        x = 0.0
+        if ti.static(self.weight == "lagged"):
+            V = st.volume[j]
+            x = ti.pow(self.eos_pressure(j, st.m[j] / V, st.up[j]), st.constant("weight_alpha")) * V
+        else:
+            x = self.gamma_minus_1(j) * st.m[j] * st.up[j]
+        return x
 
     @ti.func
     def extra_pair(self, i, j, w, dwdh):
         st = self.store
         U = st.m[j] * st.up[j]
-        if ti.static(self.materials):  # the sums are Pbar_i and dPbar_i/dH_i
+        if ti.static(self.weighted):  # the sums are y_i and dy_i/dH_i
             U = self.pressure_weight(j)
         return ti.Vector([U * w, U * dwdh, st.m[j] * w])
 
@@ -78,13 +97,19 @@ class EnergySPH(GatherFormulation):
         n = tot[0]
         k = ti.static(self.extra_offset)
         q = tot[k]
-        if ti.static(self.materials):  # tot[k] is Pbar_i; q_i = Pbar_i / (gamma_i - 1)
+        if ti.static(self.general):  # tot[k] is y_i; V_i = x_i / y_i, P_i from i's equation of state
+            rho = st.m[i] * q / self.pressure_weight(i)
+            st.q[i] = q
+            st.rho[i] = rho
+            st.P[i] = self.eos_pressure(i, rho, st.up[i])
+        elif ti.static(self.weighted):  # tot[k] is Pbar_i; q_i = Pbar_i / (gamma_i - 1)
             st.P[i] = q
             st.q[i] = q / self.gamma_minus_1(i)
         else:
             st.q[i] = q
             st.P[i] = self.gamma_minus_1(i) * q
-        st.rho[i] = tot[k + 2]
+        if ti.static(not self.general):
+            st.rho[i] = tot[k + 2]
         a = 0.0
         if ti.static(not self.fixed_h):
             H = st.h[i]
@@ -94,7 +119,9 @@ class EnergySPH(GatherFormulation):
     @ti.func
     def force_pair(self, i, j, dx, r, gi, gj):
         out = ti.Vector([0.0] * (self.dim + 1))
-        if ti.static(self.materials):
+        if ti.static(self.general):
+            out = self.general_force_pair(i, j, gi, gj)
+        elif ti.static(self.weighted):
             out = self.materials_force_pair(i, j, gi, gj)
         else:
             st = self.store
@@ -126,3 +153,32 @@ class EnergySPH(GatherFormulation):
             out[k] = a[k]
         out[self.dim] = scale * f_ij / st.P[i] * (st.vp[i] - st.vp[j]).dot(gi)
         return out
+
+    @ti.func
+    def general_force_pair(self, i, j, gi, gj):
+        """Hopkins' (2013, eqs. 7 - 8) pair term for any volume weight x, with P_i from i's equation
+        of state (docs/materials.md, "A liquid among gases"), y_i = sum_j x_j W(r_ij, H_i) in store.q:
+        m_i dv_i/dt = -x_i x_j [f_ij P_i / y_i^2 grad W(H_i) + f_ji P_j / y_j^2 grad W(H_j)],
+        m_i du_i/dt = x_i x_j f_ij P_i / y_i^2 v_ij . grad W(H_i), f_ij = 1 - a_i x~_j / x_j."""
+        st = self.store
+        x_i = self.pressure_weight(i)
+        x_j = self.pressure_weight(j)
+        f_ij = 1.0 - st.gradh[i] * self.volume_weight(j) / x_j
+        f_ji = 1.0 - st.gradh[j] * self.volume_weight(i) / x_i
+        scale = x_i / st.m[i] * x_j
+        p_i = f_ij * st.P[i] / (st.q[i] * st.q[i])
+        p_j = f_ji * st.P[j] / (st.q[j] * st.q[j])
+        out = ti.Vector([0.0] * (self.dim + 1))
+        a = -scale * (p_i * gi + p_j * gj)
+        for k in ti.static(range(self.dim)):
+            out[k] = a[k]
+        out[self.dim] = scale * p_i * (st.vp[i] - st.vp[j]).dot(gi)
+        return out
+
+    @ti.kernel
+    def update_volumes(self):
+        """sph.weight = lagged: V_i = x_i / y_i of this step's density pass, from which the next step's
+        weights are taken (after the force pass, which used the old ones)."""
+        st = self.store
+        for i in range(st.size()):
+            st.volume[i] = self.pressure_weight(i) / st.q[i]

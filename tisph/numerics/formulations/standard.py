@@ -15,6 +15,7 @@ from tisph.numerics.formulations.base import SymmetrisedFormulation
 @ti.data_oriented
 class StandardSPH(SymmetrisedFormulation):
     name = "standard"
+    equations_of_state = ("ideal", "stiffened")
     description = "Density-energy SPH with the symmetrised kernel (Makino 2010, eqs. 1-6; Monaghan 1992)"
     particle_fields = ()
 
@@ -28,6 +29,8 @@ class StandardSPH(SymmetrisedFormulation):
         y = self.volume_sum(tot)
         st.rho[i] = y
         st.P[i] = self.gamma_minus_1(i) * y * st.up[i]
+        if ti.static(self.stiff):  # the stiffened gas's P = (gamma - 1) rho u - gamma p_inf
+            st.P[i] -= st.material_constant(i, "gamma_p_inf")
 
     @ti.func
     def force_pair(self, i, j, dx, r, gi, gj):

@@ -22,6 +22,7 @@ from tisph.numerics.formulations.base import GatherFormulation
 @ti.data_oriented
 class StandardGradhSPH(GatherFormulation):
     name = "standard-gradh"
+    equations_of_state = ("ideal", "stiffened")
     description = "Density-energy SPH with grad-h terms (Springel & Hernquist 2002; Price 2012)"
     particle_fields = (GatherFormulation.GRADH,)
 
@@ -35,6 +36,8 @@ class StandardGradhSPH(GatherFormulation):
         rho = tot[0]
         st.rho[i] = rho
         st.P[i] = self.gamma_minus_1(i) * rho * st.up[i]
+        if ti.static(self.stiff):  # the stiffened gas's P = (gamma - 1) rho u - gamma p_inf
+            st.P[i] -= st.material_constant(i, "gamma_p_inf")
         f = 1.0
         if ti.static(not self.fixed_h):
             f = 1.0 / self.omega(st.h[i], rho, tot[1])

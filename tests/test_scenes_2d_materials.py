@@ -92,3 +92,34 @@ def test_the_pure_helium_variant_takes_its_gamma():
 
     params, _ = scene_parameters(shock_bubble.SCENE, sets=("shock_bubble.variant=pure",))
     assert params["eos1.gamma"] == pytest.approx(5.0 / 3.0)
+
+
+def test_a_water_column_hit_by_a_shock_runs_for_both_formulations(tmp_path, capsys):
+    """shock_bubble.variant = water (tisph.ics.shock_bubble.LIQUIDS): the column a stiffened gas
+    833 times as dense as the air on the air's lattice spacing, Mach 1.47; n = 8, t = 0.2 (the
+    shock is inside the column from t = 0.068): both finish with momentum kept, the column's
+    upstream edge pushed downstream and its edges' shifts in summary.json."""
+    from tisph.ics.shock_bubble import LIQUIDS, shock_bubble_initial_state
+
+    out = tmp_path / "water"
+    summary = run_cli(shock_bubble, ["--n", "8", "--t-end", "0.2", "--no-frames",
+                                     "--set", "shock_bubble.variant=water"], out, capsys)
+    p_inf = LIQUIDS["water"]["p_inf"]
+    assert p_inf == pytest.approx(6e8 / 141855.0)
+    assert summary["materials"] == [{"gamma": 1.4, "kind": "ideal"},
+                                    {"gamma": 4.4, "p_inf": p_inf, "kind": "stiffened"}]
+    for formulation in ("standard", "energy"):
+        assert summary["runs"][formulation]["status"] == "ok"
+        assert summary["conservation"][formulation]["momentum"] < 1e-12
+        assert 0.0 < summary["errors"][f"{formulation}.dx_ui"] < 0.1
+    state = shock_bubble_initial_state(8, variant="water")
+    water, air = state.material == 1, state.material == 0
+    assert np.max(state.m[water]) / np.max(state.m[air]) == pytest.approx(1000.0 / 1.2, rel=1e-12)
+    rho = state.m / state.volume
+    np.testing.assert_allclose(rho[water], 1000.0 / 1.2, rtol=1e-12)
+    assert sorted(set(np.round(rho[air], 4))) == [1.0, round(shock_bubble_normal_shock_rho(1.47), 4)]
+
+
+def shock_bubble_normal_shock_rho(mach: float) -> float:
+    """The air's density behind a normal shock of Mach ``mach`` (gamma 1.4, Rankine-Hugoniot)."""
+    return (2.4 * mach ** 2) / (0.4 * mach ** 2 + 2.0)

@@ -101,7 +101,7 @@ def test_shock_bubble_counts_and_lattice_densities(bubble):
 def test_pure_helium_variant():
     p = ics.shock_bubble_parameters(variant="pure")
     assert p["materials"][1].gamma == 5.0 / 3.0 and p["rho_helium"] == pytest.approx(0.138, abs=5e-4)
-    assert set(ics.VARIANTS) == {"quirk-karni", "pure"}
+    assert set(ics.VARIANTS) == {"quirk-karni", "pure", "water"} and set(ics.LIQUIDS) == {"water"}
 
 
 @pytest.mark.parametrize("n", [0, -4, float("nan"), True])
@@ -113,7 +113,7 @@ def test_bad_resolution_refused_in_one_line(n):
 
 def test_unknown_variant_and_bad_box_refused_in_one_line():
     with pytest.raises(ValueError, match=r"^unknown shock-bubble variant 'argon' \(choose from quirk-karni, "
-                                         r"pure\)$"):
+                                         r"pure, water\)$"):
         ics.shock_bubble_initial_state(8, variant="argon")
     with pytest.raises(ValueError, match=r"^the box must be wider than the cylinder"):
         ics.shock_bubble_parameters(width=0.9)

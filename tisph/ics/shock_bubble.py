@@ -39,19 +39,26 @@ a cubic lattice centred on the cylinder's centre with m / rho_helium per particl
 test's cloud, :mod:`tisph.ics.blob`), the air's points inside the cylinder removed.  u comes
 from each material's equation of state (tisph.numerics.eos), h = 2 eta V^(1/2) with V = m / rho
 of the particle's region.  ``extra["phase"]`` is the material id (1 in the helium).
+
+**A water column** (the ``variant`` "water", :data:`LIQUIDS`): the cylinder is water, a stiffened
+gas, 833 times as dense as the air, hit by a Mach 1.47 shock, after the experiment of Igra &
+Takayama (2001, Rep. Inst. Fluid Sci. Tohoku Univ. 13, 19) as Meng & Colonius (2015, Shock
+Waves 25, 399) computed it.  Its particles sit on the air's lattice spacing (a lattice per material: equal
+masses would put 29 water spacings in one of the air's) with the mass rho_water dx dy each.
 """
 from __future__ import annotations
 
 import logging
 import math
 import numbers
+from typing import Optional
 
 import numpy as np
 
 from tisph.analysis.shock_bubble import AIR_GAMMA, SHOCK_MACH, normal_shock
 from tisph.ics.blob import ball_lattice
 from tisph.ics.lattice import cubic_lattice
-from tisph.numerics.eos import IdealGas
+from tisph.numerics.eos import IdealGas, StiffenedGas
 from tisph.numerics.state import ParticleState, support_radius
 
 log = logging.getLogger(__name__)
@@ -62,11 +69,17 @@ HELIUM = 1
 VARIANTS = {
     "quirk-karni": (1.648, 0.182),  # helium with air in it, Quirk & Karni (1996)
     "pure": (5.0 / 3.0, 4.0026 / 28.96),  # pure helium: the ratio of the molar masses
+    "water": (4.4, 1000.0 / 1.2),  # a water column (LIQUIDS), on the air's lattice spacing
 }
 RADIUS = 0.5
+#: The cylinders of a liquid, a stiffened gas (tisph.numerics.eos.StiffenedGas) whose gamma and
+#: density ratio VARIANTS holds: p_inf in the units of the module docstring (rho0 c0^2 =
+#: 1.4 x 101325 Pa for air at 1 atm), the shock's Mach number.  Water: gamma 4.4, p_inf 6e8 Pa
+#: (Saurel & Abgrall 1999), 1000 kg/m^3 against air's 1.2, hit by Mach 1.47 (Igra & Takayama 2001).
+LIQUIDS = {"water": {"p_inf": 6.0e8 / (1.4 * 101325.0), "mach": 1.47}}
 
 
-def shock_bubble_parameters(*, variant: str = "quirk-karni", mach: float = SHOCK_MACH,
+def shock_bubble_parameters(*, variant: str = "quirk-karni", mach: Optional[float] = None,
                             upstream: float = 3.5, downstream: float = 5.0, width: float = 1.78,
                             gap: float = 0.1) -> dict:
     """The set-up of the module docstring: ``box`` (2,), ``centre`` (2,), ``radius`` (1/2),
@@ -84,13 +97,18 @@ def shock_bubble_parameters(*, variant: str = "quirk-karni", mach: float = SHOCK
     if not (math.isfinite(width) and width > 1.0):
         raise ValueError(f"the box must be wider than the cylinder: need width > 1, got width={width}")
     gamma_helium, density_ratio = VARIANTS[variant]
+    liquid = LIQUIDS.get(variant)
+    if mach is None:
+        mach = liquid["mach"] if liquid else SHOCK_MACH
+    bubble = StiffenedGas(gamma_helium, liquid["p_inf"]) if liquid else IdealGas(gamma_helium)
     shocked = normal_shock(mach, AIR_GAMMA)
     length = upstream + 2.0 * RADIUS + downstream
     centre = np.array([upstream + RADIUS, 0.5 * width])
     speed = shocked["shock_speed"]
     t_clean = min(upstream / (shocked["v"] + shocked["c1"]), downstream / (2.0 * shocked["c0"]))
     return {"variant": variant, "box": np.array([length, width]), "centre": centre, "radius": RADIUS,
-            "x_shock": upstream - gap, "materials": (IdealGas(AIR_GAMMA), IdealGas(gamma_helium)),
+            "x_shock": upstream - gap, "materials": (IdealGas(AIR_GAMMA), bubble),
+            "lattice": "spacing" if liquid else "mass",
             "rho_air": shocked["rho0"], "P0": shocked["P0"], "rho_helium": density_ratio * shocked["rho0"],
             "shocked": shocked, "shock_speed": speed, "t_hit": gap / speed,
             "t_pass": (gap + 2.0 * RADIUS) / speed, "t_clean": t_clean}
@@ -124,13 +142,15 @@ def shock_bubble_initial_state(n: float, *, eta: float = 1.2, **parameters) -> P
     air = air[~in_bubble(air, p)]
     behind = cubic_lattice([shocked_columns, rows], [0.0, 0.0], [x_shock, width])
     mass = p["rho_air"] * dx * dy
-    helium = ball_lattice(mass / p["rho_helium"], p["centre"], p["radius"])
+    # the bubble's particle volume: equal masses, or a liquid's on the air's spacing
+    bubble_volume = dx * dy if p["lattice"] == "spacing" else mass / p["rho_helium"]
+    helium = ball_lattice(bubble_volume, p["centre"], p["radius"])
     helium = helium[in_bubble(helium, p)]
     if len(helium) == 0:
         raise ValueError(f"n={n} is too coarse: the cylinder holds no particle")
 
     counts = (len(behind), len(air), len(helium))
-    volumes = (x_shock * dy / shocked_columns, dx * dy, mass / p["rho_helium"])
+    volumes = (x_shock * dy / shocked_columns, dx * dy, bubble_volume)
     densities = (shocked["rho"], p["rho_air"], p["rho_helium"])
     pressures = (shocked["P"], p["P0"], p["P0"])
     gases = p["materials"]
@@ -140,9 +160,12 @@ def shock_bubble_initial_state(n: float, *, eta: float = 1.2, **parameters) -> P
     v = np.zeros((sum(counts), 2))
     v[:counts[0], 0] = shocked["v"]
     volume = np.repeat(np.array(volumes), counts)
+    m = np.full(len(v), mass)
+    if p["lattice"] == "spacing":
+        m[counts[0] + counts[1]:] = p["rho_helium"] * bubble_volume
     log.info("shock-bubble (%s, n=%g): %d shocked air + %d air + %d helium particles; "
              "lattice densities %.4g, %.4g, %.4g (exact %.4g, %.4g, %.4g)", p["variant"], n, *counts,
-             *(mass / vol for vol in volumes), *densities)
-    return ParticleState(x=np.concatenate([behind, air, helium]), v=v, m=np.full(len(v), mass), u=u,
+             *(m[k] / vol for k, vol in zip(np.cumsum(counts) - 1, volumes)), *densities)
+    return ParticleState(x=np.concatenate([behind, air, helium]), v=v, m=m, u=u,
                          h=support_radius(volume, eta, 2), box=p["box"], material=material,
-                         extra={"phase": material.astype(np.int8)})
+                         extra={"phase": material.astype(np.int8)}, volume=m / np.repeat(densities, counts))

@@ -172,10 +172,14 @@ def material_parameters(materials) -> Dict[str, Param]:
 
 def material_table(params: Mapping[str, Any], n: int) -> tuple:
     """The equations of state of materials 0 .. n-1 from a scene's parameters: a stiffened gas
-    where the material's section declares a ``p_inf`` (:func:`material_parameters` declares it
-    for the scene's stiffened gases), an ideal gas otherwise (``eos.gamma``, ``eos1.gamma``, ...)."""
-    return tuple((StiffenedGas if f"{section(k)}.p_inf" in params else IdealGas).from_parameters(params, k)
-                 for k in range(n))
+    where the material's section declares a ``p_inf`` > 0 (:func:`material_parameters` declares it
+    for the scene's stiffened gases), an ideal gas otherwise (``eos.gamma``, ``eos1.gamma``, ...;
+    a stiffened gas of p_inf = 0 is the ideal gas)."""
+    def stiffened(k):
+        key = f"{section(k)}.p_inf"
+        return key in params and params[key] > 0.0
+
+    return tuple((StiffenedGas if stiffened(k) else IdealGas).from_parameters(params, k) for k in range(n))
 
 
 def stiff(materials) -> bool:

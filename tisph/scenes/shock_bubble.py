@@ -23,6 +23,11 @@ refracted shock, moving at Quirk & Karni's V_R, has crossed the cylinder, to 0.2
 table 3; tisph.analysis.shock_bubble.PUBLISHED_VELOCITIES).  summary.json's ``shock_bubble`` holds
 the published velocities in c0, the windows and the set-up's times.
 
+``shock_bubble.variant = water``: the cylinder is a water column, a stiffened gas (material 1's
+``eos1.p_inf``), hit by a Mach 1.47 shock (tisph.ics.shock_bubble.LIQUIDS; docs/materials.md);
+no published velocities apply, and the errors are the shifts of its upstream and downstream edges
+on the axis over the run, ``dx_ui`` and ``dx_di`` (in D).
+
 Frames: the whole box, the runs one above the other, coloured by ``shock_bubble.field`` (density
 or material, the volume fraction of helium).  DIR/shock_bubble_frames.png: the region x in
 [3, 7] at the four ``shock_bubble.montage_times``, density and material of each run.
@@ -41,8 +46,14 @@ from tisph.analysis.shock_bubble import (
     published_in_sound_speeds,
     time_unit,
 )
-from tisph.ics.shock_bubble import HELIUM, VARIANTS, shock_bubble_initial_state, shock_bubble_parameters
-from tisph.numerics.eos import IdealGas
+from tisph.ics.shock_bubble import (
+    HELIUM,
+    LIQUIDS,
+    VARIANTS,
+    shock_bubble_initial_state,
+    shock_bubble_parameters,
+)
+from tisph.numerics.eos import IdealGas, StiffenedGas
 from tisph.params import Param
 from tisph.scenes.base import Scene
 from tisph.scenes.outputs import Diagnostic, Frames, time_list
@@ -71,8 +82,11 @@ def build(params):
 
 def _band(params) -> float:
     """Half the width of the band about the axis in which the interfaces are taken: one spacing
-    of the helium's lattice, (m / rho_helium)^(1/2) with m = rho_air / n^2."""
+    of the helium's lattice, (m / rho_helium)^(1/2) with m = rho_air / n^2 (a liquid: the air's
+    spacing 1 / n)."""
     p = setup(params)
+    if p["lattice"] == "spacing":
+        return 1.0 / params["run.n"]
     return math.sqrt(p["rho_air"] / p["rho_helium"]) / params["run.n"]
 
 
@@ -105,6 +119,9 @@ DOWNSTREAM = Diagnostic(name="x_di", measure=lambda sim, params: interfaces(sim,
 
 
 def evaluate(run, params) -> dict:
+    if params[f"{NAME}.variant"] in LIQUIDS:  # no published velocities: how far the column's edges moved
+        upstream, downstream = (d.series(run, params)[1] for d in (UPSTREAM, DOWNSTREAM))
+        return {"dx_ui": float(upstream[-1] - upstream[0]), "dx_di": float(downstream[-1] - downstream[0])}
     published = published_in_sound_speeds()
     errors = {}
     for name, (lo, hi) in windows(params).items():
@@ -203,7 +220,12 @@ def draw_montage(path, montage: dict, formulations, *, window) -> None:
 
 
 def validate(params) -> None:
-    gamma = VARIANTS[params[f"{NAME}.variant"]][0]
+    variant = params[f"{NAME}.variant"]
+    gamma = VARIANTS[variant][0]
+    p_inf = LIQUIDS.get(variant, {}).get("p_inf", 0.0)
+    if params["eos1.p_inf"] != p_inf:
+        raise ValueError(f"shock_bubble.variant = {variant} has p_inf {p_inf:.6g}, "
+                         f"got eos1.p_inf = {params['eos1.p_inf']:.6g}")
     if params["eos.gamma"] != AIR_GAMMA:
         raise ValueError(f"the shock-bubble's air has gamma {AIR_GAMMA:g}, "
                          f"got eos.gamma = {params['eos.gamma']:g}")
@@ -215,9 +237,12 @@ def validate(params) -> None:
 
 
 def derive(params) -> None:
-    """eos1.gamma from the variant, where the user gave none."""
+    """eos1.gamma and eos1.p_inf from the variant, where the user gave none."""
+    variant = params[f"{NAME}.variant"]
     if params.source("eos1.gamma") in ("default", "scene"):
-        params.set("eos1.gamma", VARIANTS[params[f"{NAME}.variant"]][0], source="scene")
+        params.set("eos1.gamma", VARIANTS[variant][0], source="scene")
+    if params.source("eos1.p_inf") in ("default", "scene"):
+        params.set("eos1.p_inf", LIQUIDS.get(variant, {}).get("p_inf", 0.0), source="scene")
 
 
 FRAMES = Frames(field=lambda params: params[f"{NAME}.field"],
@@ -232,13 +257,15 @@ SCENE = Scene(
                 "1996), periodic 9.5 D x 1.78 D box; the interfaces' velocities against the published ones.",
     dim=lambda params: 2, defaults={
         "run.n": 36, "run.t_end": 1.8, "run.output_dt": 0.05, "run.resolution": 768,
-        f"{NAME}.variant": Param("quirk-karni", "the helium: quirk-karni (gamma 1.648, 0.182 of the air's "
-                                                "density) or pure (5/3, 0.138)", choices=tuple(VARIANTS)),
+        f"{NAME}.variant": Param("quirk-karni", "the cylinder: quirk-karni, helium (gamma 1.648, 0.182 of "
+                                                "the air's density); pure (5/3, 0.138); water, a stiffened "
+                                                "gas (4.4, 833) hit by Mach 1.47", choices=tuple(VARIANTS)),
         f"{NAME}.field": Param("density", "field of the frames: density or material",
                                choices=tuple(FIELD_LIMITS), option="--field"),
         f"{NAME}.montage_times": Param("0.3,0.6,0.9,1.8", "times of DIR/shock_bubble_frames.png (D / c0), "
                                                           "comma-separated")},
-    materials=(IdealGas(AIR_GAMMA), IdealGas(VARIANTS["quirk-karni"][0])),
+    # material 1 a stiffened gas whose p_inf is 0 for the gases (then an ideal gas, tisph.numerics.eos)
+    materials=(IdealGas(AIR_GAMMA), StiffenedGas(VARIANTS["quirk-karni"][0], 0.0)),
     diagnostics=(UPSTREAM, DOWNSTREAM), frames=FRAMES,
     build=build, evaluate=evaluate, validate=validate, derive=derive, on_output=on_output, finish=finish,
     outputs=(f"{NAME}_frames.png",))

@@ -54,31 +54,54 @@ def shepard_density(x, m, rho, h, kernel: str, shape, box=(1.0, 1.0)) -> np.ndar
     dx, dy = lx / cols, ly / rows
     w = get_kernel(kernel, 2).w_numpy
     volume = m / rho
-    numerator = np.zeros(rows * cols)
-    denominator = np.zeros(rows * cols)
-    # each particle's own cell, then every cell whose centre may lie within its support
+    cells = rows * cols
+    numerator = np.zeros(cells)
+    denominator = np.zeros(cells)
+    # each particle's own cell, then every cell whose centre may lie within its support: the offsets
+    # (oj, oi) of the cells from it, row by row, each with the particles whose reach covers it
     ci = np.floor(np.mod(x[:, 0], lx) / dx).astype(np.int64)
     cj = np.floor(np.mod(x[:, 1], ly) / dy).astype(np.int64)
     reach_x = np.ceil(h / dx).astype(np.int64) + 1
     reach_y = np.ceil(h / dy).astype(np.int64) + 1
     rx, ry = int(reach_x.max()), int(reach_y.max())
-    for oj in range(-ry, ry + 1):
-        near_y = np.abs(oj) <= reach_y
-        for oi in range(-rx, rx + 1):
-            sel = near_y & (np.abs(oi) <= reach_x)
-            if not sel.any():
-                continue
-            i, j = ci[sel] + oi, cj[sel] + oj
-            ddx = (i + 0.5) * dx - x[sel, 0] % lx
-            ddy = (j + 0.5) * dy - x[sel, 1] % ly
-            r = np.hypot(ddx, ddy)
-            inside = r < h[sel]
-            if not inside.any():
-                continue
-            weight = volume[sel][inside] * w(r[inside], h[sel][inside])
-            cell = np.mod(j[inside], rows) * cols + np.mod(i[inside], cols)
-            numerator += np.bincount(cell, weights=weight * rho[sel][inside], minlength=rows * cols)
-            denominator += np.bincount(cell, weights=weight, minlength=rows * cols)
+    oj = np.repeat(np.arange(-ry, ry + 1), 2 * rx + 1)
+    oi = np.tile(np.arange(-rx, rx + 1), 2 * ry + 1)
+    xm, ym = x[:, 0] % lx, x[:, 1] % ly
+    shared = np.unique(cj * cols + ci).size < x.shape[0]  # particles sharing a cell
+    # Each cell's sums are taken offset by offset in that order, the particles of one offset in index
+    # order (a cell's terms from one offset summed first): the same additions, in the same order, as a
+    # loop over the offsets adding each offset's per-cell sums (np.bincount) to the fields, so the
+    # field does not depend on how the offsets are batched.  A batch holds about a million pairs.
+    per_batch = max(1, 1_000_000 // x.shape[0])
+    for first in range(0, oj.size, per_batch):
+        k, p = np.nonzero((np.abs(oj[first:first + per_batch, None]) <= reach_y[None, :])
+                          & (np.abs(oi[first:first + per_batch, None]) <= reach_x[None, :]))
+        i, j = ci[p] + oi[first + k], cj[p] + oj[first + k]
+        r = np.hypot((i + 0.5) * dx - xm[p], (j + 0.5) * dy - ym[p])
+        inside = r < h[p]
+        k, p, i, j, r = k[inside], p[inside], i[inside], j[inside], r[inside]
+        if k.size == 0:
+            continue
+        weight = volume[p] * w(r, h[p])
+        cell = np.mod(j, rows) * cols + np.mod(i, cols)
+        if shared:  # the sums of each (offset, cell), in particle order
+            group, term = np.unique(k * cells + cell, return_inverse=True)
+            num = np.bincount(term, weights=weight * rho[p], minlength=group.size)
+            den = np.bincount(term, weights=weight, minlength=group.size)
+            k, cell = group // cells, group % cells
+        else:  # one particle per own cell: one term per (offset, cell)
+            num, den = weight * rho[p], weight
+        # added to each cell offset by offset: the n-th offset reaching a cell in the n-th pass
+        order = np.lexsort((k, cell))
+        sorted_cells = cell[order]
+        starts = np.flatnonzero(np.r_[True, sorted_cells[1:] != sorted_cells[:-1]])
+        rank = np.arange(order.size) - np.repeat(starts, np.diff(np.r_[starts, order.size]))
+        passes = np.argsort(rank.astype(np.uint16) if rank.max() < 65536 else rank, kind="stable")
+        ends = np.cumsum(np.bincount(rank))
+        for begin, end in zip(np.r_[0, ends[:-1]], ends):
+            these = order[passes[begin:end]]
+            numerator[cell[these]] += num[these]
+            denominator[cell[these]] += den[these]
     with np.errstate(invalid="ignore", divide="ignore"):
         field = np.where(denominator > 0.0, numerator / denominator, np.nan)
     return field.reshape(rows, cols)

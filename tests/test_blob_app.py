@@ -83,6 +83,7 @@ def initial():
         out[form] = {"rho": derived["rho"], "P": derived["P"], "x": now.x, "cloud_mass": mass0,
                      "conservation": sim.conservation(), "steps": sim.stats.steps,
                      "candidates": sim.grid.candidate_ratio()}
+        sim.close()  # its engine serves the next run of its key (the uniform box's below)
     config = sim_config(blob.SCENE, params, "energy-seed")
     out["uniform"] = blob.measure_candidate_ratio(blob.uniform_state(params), config, steps=3)
     return out

@@ -12,9 +12,60 @@ os.environ["TISPH_CACHE_DIR"] = os.path.join(_cache, _worker) if _worker else _c
 # pytest captures sys.stdout, which Taichi takes for a graphical shell: it would wrap every
 # kernel's output and log a line saying so at the end of the run (no kernel prints)
 os.environ.setdefault("TI_ENABLE_PYBUF", "0")
+# Taichi trims its offline cache by a quarter, least recently used first, whenever it holds 100 MB;
+# a worker's cache, holding what the files it ran compiled (about 60 MB a run, other files another
+# time), would lose kernels every run
+os.environ.setdefault("TI_OFFLINE_CACHE_MAX_SIZE_OF_FILES", str(1 << 30))
 
 from tisph import backend  # noqa: E402
 
+
+def _memoise_taichi_front_end():
+    """Taichi's front end reads, for every kernel and every function it inlines, the function's
+    source (``inspect``, tokenising its block) and formats, for every node, its file, line and source
+    with a caret underline (``ASTTransformerContext.get_pos_info``, through ``textwrap``) for its error
+    messages; the suite compiles the same source once per engine, and these are most of the front
+    end's time.  The same source and the same text, kept by what they are read from: the function's
+    file, first line and name (the sources do not change during a run), and for a node the function,
+    its indent and line offset, the node's extent and the source lines under it."""
+    from taichi.lang import kernel_impl
+    from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
+
+    def by_location(read):
+        memo = {}
+
+        def cached(func):
+            code = getattr(func, "__code__", None)
+            if code is None:
+                return read(func)
+            key = (code.co_filename, code.co_firstlineno, code.co_name)
+            if key not in memo:
+                memo[key] = read(func)
+            return memo[key]
+
+        return cached
+
+    kernel_impl.getsourcefile = by_location(kernel_impl.getsourcefile)
+    kernel_impl.getsourcelines = by_location(kernel_impl.getsourcelines)
+
+    build = ASTTransformerContext.get_pos_info
+    memo = {}
+
+    def get_pos_info(self, node):
+        body = getattr(node, "body", None)
+        key = (self.file, self.lineno_offset, self.func.func.__name__, self.indent, type(node).__name__,
+               node.lineno, node.end_lineno, node.col_offset, node.end_col_offset,
+               body[0].lineno if isinstance(body, list) and body else None,
+               tuple(self.src[node.lineno - 1:node.end_lineno]))
+        text = memo.get(key)
+        if text is None:
+            text = memo[key] = build(self, node)
+        return text
+
+    ASTTransformerContext.get_pos_info = get_pos_info
+
+
+_memoise_taichi_front_end()
 backend.init(arch="cpu", precision="f64")
 
 
@@ -29,9 +80,16 @@ SHARED_ENGINES = {
 }
 
 
+#: Files that import pyro (and with it numba) or swiftsimio: about 270,000 objects more for every later
+#: cyclic garbage collection of the process to visit (0.15 s a pass instead of 0.03 s; a scene run makes
+#: two, tisph.apps._execute and tisph.numerics.engine), so within their group they run last.
+HEAVY_IMPORTS = ("test_grid_reference.py",)
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         item.add_marker(pytest.mark.xdist_group(SHARED_ENGINES.get(item.path.name, item.path.name)))
+    items.sort(key=lambda item: item.path.name in HEAVY_IMPORTS)  # stable: the order is kept otherwise
 
 
 @pytest.fixture(scope="session")

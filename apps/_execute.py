@@ -87,6 +87,8 @@ def execute(scene: Scene, params: Parameters, args) -> int:
         return _execute_locked(scene, params, args, runs, out, wall0, built0)
     finally:
         directory.release()
+        for run in runs:  # the engines free for this process's next run at once, not at a collection
+            run.sim.close()
 
 
 def kept_outputs(out: Path) -> str:

@@ -69,27 +69,50 @@ _memoise_taichi_front_end()
 backend.init(arch="cpu", precision="f64")
 
 
-#: Test files whose runs build the same engines (tisph.numerics.engine): one pytest-xdist worker runs them
-#: all, so each engine compiles once (``--dist loadgroup``; every other file is its own group).
+#: Test files whose runs build the same engines (tisph.numerics.engine): one pytest-xdist worker runs each
+#: group, so each engine compiles once (``--dist loadgroup``; every other file is its own group).  The scene
+#: group, the longest (about two fifths of the suite), starts first on gw0 and the lattice group on gw1;
+#: the other files fill in after them on whichever worker is free.
 SHARED_ENGINES = {
+    # lattices and tubes run on the Simulation directly: the formulations, kernels, dimensions and options
     **{name: "lattice-engines" for name in ("test_engine.py", "test_gradh.py", "test_every_formulation.py",
-                                            "test_linear_gradient.py")},
+                                            "test_linear_gradient.py", "test_field_declaration.py",
+                                            "test_h_prescriptions.py", "test_viscosity_switch.py")},
     # in-process runs of the scenes at their defaults (the KH scene's linear gradients and reconstruction)
     **{name: "scene-engines" for name in ("test_api.py", "test_cli.py", "test_kh_app.py", "test_blob_app.py",
-                                          "test_report.py", "test_grid_reference.py")},
+                                          "test_report.py", "test_grid_reference.py", "test_output_safety.py",
+                                          "test_square.py", "test_swift.py", "test_stability.py",
+                                          "test_declared_scene.py", "test_snapshots.py",
+                                          "test_scenes_2d_materials.py")},
 }
 
 
 #: Files that import pyro (and with it numba) or swiftsimio: about 270,000 objects more for every later
 #: cyclic garbage collection of the process to visit (0.15 s a pass instead of 0.03 s; a scene run makes
 #: two, tisph.apps._execute and tisph.numerics.engine), so within their group they run last.
-HEAVY_IMPORTS = ("test_grid_reference.py",)
+HEAVY_IMPORTS = ("test_swift.py", "test_snapshots.py", "test_grid_reference.py")
 
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
         item.add_marker(pytest.mark.xdist_group(SHARED_ENGINES.get(item.path.name, item.path.name)))
     items.sort(key=lambda item: item.path.name in HEAVY_IMPORTS)  # stable: the order is kept otherwise
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """``--dist loadgroup`` handing its first groups to the workers in the order of their names (gw0,
+    gw1, ...) rather than of their start-up: a group then runs on the same worker every time, whose
+    kernel cache (TISPH_CACHE_DIR above) holds what it compiled the last time."""
+    if config.getvalue("dist") != "loadgroup":
+        return None
+    from xdist.scheduler import LoadGroupScheduling
+
+    class ByWorkerName(LoadGroupScheduling):
+        @property
+        def nodes(self):
+            return sorted(super().nodes, key=lambda node: int(node.gateway.id.lstrip("gw") or 0))
+
+    return ByWorkerName(config, log)
 
 
 @pytest.fixture(scope="session")

@@ -70,27 +70,33 @@ backend.init(arch="cpu", precision="f64")
 
 
 #: Test files whose runs build the same engines (tisph.numerics.engine): one pytest-xdist worker runs each
-#: group, so each engine compiles once (``--dist loadgroup``; every other file is its own group).  The scene
-#: group, the longest (about two fifths of the suite), starts first on gw0 and the lattice group on gw1;
-#: the other files fill in after them on whichever worker is free.
+#: group, so each engine compiles once (``--dist loadgroup``; every other file is its own group).
 SHARED_ENGINES = {
     # lattices and tubes run on the Simulation directly: the formulations, kernels, dimensions and options
     **{name: "lattice-engines" for name in ("test_engine.py", "test_gradh.py", "test_every_formulation.py",
                                             "test_linear_gradient.py", "test_field_declaration.py",
                                             "test_h_prescriptions.py", "test_viscosity_switch.py")},
-    # in-process runs of the scenes at their defaults (the KH scene's linear gradients and reconstruction)
+    # runs of the scenes at their defaults (the KH scene's linear gradients and reconstruction)
     **{name: "scene-engines" for name in ("test_api.py", "test_cli.py", "test_kh_app.py", "test_blob_app.py",
                                           "test_report.py", "test_grid_reference.py", "test_output_safety.py",
                                           "test_square.py", "test_swift.py", "test_stability.py",
                                           "test_declared_scene.py", "test_snapshots.py",
-                                          "test_scenes_2d_materials.py")},
+                                          "test_scenes_2d_materials.py", "test_gamma_scenes.py",
+                                          "test_tube_scenes.py", "test_restart.py")},
 }
-
 
 #: Files that import pyro (and with it numba) or swiftsimio: about 270,000 objects more for every later
 #: cyclic garbage collection of the process to visit (0.15 s a pass instead of 0.03 s; a scene run makes
-#: two, tisph.apps._execute and tisph.numerics.engine), so within their group they run last.
-HEAVY_IMPORTS = ("test_swift.py", "test_snapshots.py", "test_grid_reference.py")
+#: two, tisph.apps._execute and tisph.numerics.engine), so they run last in their group, and a group of
+#: their own last on its worker.
+HEAVY_IMPORTS = ("test_swift.py", "test_snapshots.py", "test_grid_reference.py", "test_io.py")
+
+#: Seconds the longer groups take from an empty kernel cache (measured on two busy cores; their ratios
+#: are what matters), which the workers' plans balance; any other group counts 2 s.
+GROUP_SECONDS = {"scene-engines": 580, "lattice-engines": 370, "test_reconstruction.py": 90,
+                 "test_materials.py": 75, "test_neighbours.py": 50, "test_formulation_table.py": 40,
+                 "test_render.py": 35, "test_phase_h.py": 35, "test_engine_pool.py": 30, "test_gui.py": 15,
+                 "test_io.py": 8, "test_kh_ics.py": 5, "test_relax.py": 5}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -99,20 +105,54 @@ def pytest_collection_modifyitems(config, items):
     items.sort(key=lambda item: item.path.name in HEAVY_IMPORTS)  # stable: the order is kept otherwise
 
 
+def worker_plans(groups, workers) -> dict:
+    """Each worker's groups, in the order it runs them: the longest group first to the worker with the
+    least planned time (ties to the lower name), each worker's groups longest first and the heavy
+    imports last."""
+    load = {worker: 0.0 for worker in workers}
+    plans = {worker: [] for worker in workers}
+    for group in sorted(groups, key=lambda g: -GROUP_SECONDS.get(g, 2.0)):  # stable: collection order
+        worker = min(workers, key=lambda w: load[w])
+        plans[worker].append(group)
+        load[worker] += GROUP_SECONDS.get(group, 2.0)
+    return {worker: sorted(plan, key=lambda g: g in HEAVY_IMPORTS) for worker, plan in plans.items()}
+
+
 def pytest_xdist_make_scheduler(config, log):
-    """``--dist loadgroup`` handing its first groups to the workers in the order of their names (gw0,
-    gw1, ...) rather than of their start-up: a group then runs on the same worker every time, whose
-    kernel cache (TISPH_CACHE_DIR above) holds what it compiled the last time."""
+    """``--dist loadgroup`` on a fixed plan (:func:`worker_plans`) over the workers gw0, gw1, ...: each
+    worker runs the same groups in the same order every time.  Taichi's offline cache keys a kernel by
+    the ids of the fields it reads, which count every field the process allocated before, so a worker's
+    kernel cache (TISPH_CACHE_DIR above) serves the runs that repeat what it ran the last time.  A
+    worker done with its plan takes the last group not yet started of the worker with the most planned
+    time left."""
     if config.getvalue("dist") != "loadgroup":
         return None
     from xdist.scheduler import LoadGroupScheduling
 
-    class ByWorkerName(LoadGroupScheduling):
+    def number(node):
+        return int(node.gateway.id.lstrip("gw") or 0)
+
+    class Planned(LoadGroupScheduling):
+        plans = None
+
         @property
         def nodes(self):
-            return sorted(super().nodes, key=lambda node: int(node.gateway.id.lstrip("gw") or 0))
+            return sorted(super().nodes, key=number)
 
-    return ByWorkerName(config, log)
+        def _assign_work_unit(self, node):
+            if self.plans is None:
+                self.plans = worker_plans(list(self.workqueue), [n.gateway.id for n in self.nodes])
+            left = {worker: [g for g in plan if g in self.workqueue] for worker, plan in self.plans.items()}
+            mine = left.get(node.gateway.id)
+            if mine:
+                group = mine[0]
+            else:
+                busiest = max(left, key=lambda w: sum(GROUP_SECONDS.get(g, 2.0) for g in left[w]))
+                group = left[busiest][-1] if left[busiest] else next(iter(self.workqueue))
+            self.workqueue.move_to_end(group, last=False)
+            super()._assign_work_unit(node)
+
+    return Planned(config, log)
 
 
 @pytest.fixture(scope="session")

@@ -82,8 +82,10 @@ def gradh_field(sim):
 @pytest.mark.parametrize("dim,per_side", [(1, 40), (2, 14), (3, 7)])
 def test_uniform_lattice_sums_match_brute_force_and_forces_vanish(formulation, dim, per_side):
     state = lattice_state(dim, per_side)
-    # the kernel of test_disordered_forces_match_brute_force, whose engines these runs share
-    sim = Simulation(state, SimConfig(formulation=formulation, kernel="wendland_c2", alpha=0.0, h_tol=1e-10))
+    # the engines of tests/test_engine.py's lattice sums (viscous, the Balsara switch in 2D and 3D): at
+    # rest the viscosity adds nothing, and the sums and H are those of an inviscid engine bit for bit
+    sim = Simulation(state, SimConfig(formulation=formulation, kernel="wendland_c2", alpha=1.0,
+                                      balsara=dim > 1, h_tol=1e-10))
     sim.initialise()
     solved = sim.state()
     d = sim.derived()

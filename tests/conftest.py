@@ -91,6 +91,10 @@ SHARED_ENGINES = {
 #: their own last on its worker.
 HEAVY_IMPORTS = ("test_swift.py", "test_snapshots.py", "test_grid_reference.py", "test_io.py")
 
+#: Files that make many scene runs, each with two full garbage collections (tisph.apps._execute and the
+#: report's warm-ups): first in their group, while the process holds the fewest objects.
+FIRST_IN_GROUP = ("test_report.py",)
+
 #: Seconds the longer groups take from an empty kernel cache (measured on two busy cores; their ratios
 #: are what matters), which the workers' plans balance; any other group counts 2 s.
 GROUP_SECONDS = {"scene-engines": 630, "lattice-engines": 370, "test_reconstruction.py": 90,
@@ -103,7 +107,8 @@ GROUP_SECONDS = {"scene-engines": 630, "lattice-engines": 370, "test_reconstruct
 def pytest_collection_modifyitems(config, items):
     for item in items:
         item.add_marker(pytest.mark.xdist_group(SHARED_ENGINES.get(item.path.name, item.path.name)))
-    items.sort(key=lambda item: item.path.name in HEAVY_IMPORTS)  # stable: the order is kept otherwise
+    # stable: the order is kept otherwise
+    items.sort(key=lambda item: (item.path.name in HEAVY_IMPORTS, item.path.name not in FIRST_IN_GROUP))
 
 
 def worker_plans(groups, workers) -> dict:

@@ -27,6 +27,20 @@ def square_errors(formulation, n=16, t_end=0.5):
     return start, square.evaluate(_Run(sim), params), sim
 
 
+def test_square_cli_writes_its_errors_and_picture(tmp_path, capsys):
+    # before the module's runs below, which hold their engines while the file runs: the energy form's
+    # serves them after this run
+    code = _cli.main(square.SCENE, ["--n", "8", "--t-end", "0.01", "--quiet",
+                                    "--formulation", "energy", "--out", str(tmp_path),
+                                    "--set", "run.snapshots=false"])
+    assert code == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["n_particles"] == 8 * 8 - 4 * 4 + 8 * 8
+    assert set(summary["errors"]) == {"rho_l1", "v_rms"}
+    assert math.isfinite(summary["errors"]["rho_l1"])
+    assert (tmp_path / "square.png").stat().st_size > 1000
+
+
 @pytest.fixture(scope="module")
 def runs():
     return {f: square_errors(f) for f in ("standard", "energy")}
@@ -50,18 +64,6 @@ def test_the_energy_form_keeps_the_square_better_than_standard_sph(runs):
     for sim in (sim_s, sim_g):
         assert sim.conservation()["momentum"] < 1e-13
         assert sim.conservation()["energy"] < 1e-4
-
-
-def test_square_cli_writes_its_errors_and_picture(tmp_path, capsys):
-    code = _cli.main(square.SCENE, ["--n", "8", "--t-end", "0.01", "--quiet",
-                                    "--formulation", "energy", "--out", str(tmp_path),
-                                    "--set", "run.snapshots=false"])
-    assert code == 0
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["n_particles"] == 8 * 8 - 4 * 4 + 8 * 8
-    assert set(summary["errors"]) == {"rho_l1", "v_rms"}
-    assert math.isfinite(summary["errors"]["rho_l1"])
-    assert (tmp_path / "square.png").stat().st_size > 1000
 
 
 @pytest.mark.parametrize("argv,message", [

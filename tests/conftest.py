@@ -75,14 +75,15 @@ SHARED_ENGINES = {
     # lattices and tubes run on the Simulation directly: the formulations, kernels, dimensions and options
     **{name: "lattice-engines" for name in ("test_engine.py", "test_gradh.py", "test_every_formulation.py",
                                             "test_linear_gradient.py", "test_field_declaration.py",
-                                            "test_h_prescriptions.py", "test_viscosity_switch.py")},
+                                            "test_h_prescriptions.py", "test_viscosity_switch.py",
+                                            "test_tube_scenes.py")},
     # runs of the scenes at their defaults (the KH scene's linear gradients and reconstruction)
     **{name: "scene-engines" for name in ("test_api.py", "test_cli.py", "test_kh_app.py", "test_blob_app.py",
                                           "test_report.py", "test_grid_reference.py", "test_output_safety.py",
                                           "test_square.py", "test_swift.py", "test_stability.py",
                                           "test_declared_scene.py", "test_snapshots.py",
                                           "test_scenes_2d_materials.py", "test_gamma_scenes.py",
-                                          "test_tube_scenes.py", "test_restart.py")},
+                                          "test_restart.py")},
 }
 
 #: Files that import pyro (and with it numba) or swiftsimio: about 270,000 objects more for every later

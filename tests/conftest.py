@@ -98,11 +98,10 @@ FIRST_IN_GROUP = ("test_report.py",)
 
 #: Seconds the longer groups take from an empty kernel cache (measured on two busy cores; their ratios
 #: are what matters), which the workers' plans balance; any other group counts 2 s.
-GROUP_SECONDS = {"scene-engines": 630, "lattice-engines": 370, "test_reconstruction.py": 90,
-                 "test_materials.py": 75, "test_neighbours.py": 50, "test_formulation_table.py": 40,
-                 "test_render.py": 35, "test_phase_h.py": 35, "test_engine_pool.py": 30,
-                 "test_stiffened_gas.py": 25, "test_gui.py": 15, "test_io.py": 8, "test_kh_ics.py": 5,
-                 "test_relax.py": 5}
+GROUP_SECONDS = {"scene-engines": 450, "lattice-engines": 330, "test_materials.py": 72,
+                 "test_reconstruction.py": 70, "test_neighbours.py": 34, "test_formulation_table.py": 29,
+                 "test_phase_h.py": 20, "test_render.py": 20, "test_stiffened_gas.py": 17,
+                 "test_engine_pool.py": 12, "test_gui.py": 12, "test_io.py": 8}
 
 
 def pytest_collection_modifyitems(config, items):

@@ -79,21 +79,21 @@ SHARED_ENGINES = {
                                             "test_tube_scenes.py")},
     # runs of the scenes at their defaults (the KH scene's linear gradients and reconstruction)
     **{name: "scene-engines" for name in ("test_api.py", "test_cli.py", "test_kh_app.py", "test_blob_app.py",
-                                          "test_report.py", "test_grid_reference.py", "test_output_safety.py",
-                                          "test_square.py", "test_swift.py", "test_stability.py",
+                                          "test_report.py", "test_grid_reference.py", "test_square.py",
+                                          "test_output_safety.py", "test_swift.py", "test_stability.py",
                                           "test_declared_scene.py", "test_snapshots.py",
                                           "test_scenes_2d_materials.py", "test_gamma_scenes.py",
                                           "test_restart.py")},
 }
 
 #: Files that import pyro (and with it numba) or swiftsimio: about 270,000 objects more for every later
-#: cyclic garbage collection of the process to visit (0.15 s a pass instead of 0.03 s; a scene run makes
-#: two, tisph.apps._execute and tisph.numerics.engine), so they run last in their group, and a group of
-#: their own last on its worker.
+#: full garbage collection of the process to visit (0.15 s a pass instead of 0.03 s; a command-line scene
+#: run makes one, tisph.apps._execute), so they run last in their group, and a group of their own last on
+#: its worker.
 HEAVY_IMPORTS = ("test_swift.py", "test_snapshots.py", "test_grid_reference.py", "test_io.py")
 
-#: Files that make many scene runs, each with two full garbage collections (tisph.apps._execute and the
-#: report's warm-ups): first in their group, while the process holds the fewest objects.
+#: Files that make many command-line scene runs (the report: a warm-up and a run per rung), each with a
+#: full garbage collection: first in their group, while the process holds the fewest objects.
 FIRST_IN_GROUP = ("test_report.py",)
 
 #: Seconds the longer groups take from an empty kernel cache (measured on two busy cores; their ratios
@@ -124,6 +124,7 @@ def worker_plans(groups, workers) -> dict:
     return {worker: sorted(plan, key=lambda g: g in HEAVY_IMPORTS) for worker, plan in plans.items()}
 
 
+@pytest.hookimpl(optionalhook=True)  # a hook of pytest-xdist: without it (-p no:xdist) none
 def pytest_xdist_make_scheduler(config, log):
     """``--dist loadgroup`` on a fixed plan (:func:`worker_plans`) over the workers gw0, gw1, ...: each
     worker runs the same groups in the same order every time.  Taichi's offline cache keys a kernel by

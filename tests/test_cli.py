@@ -120,7 +120,7 @@ def test_help_lists_every_option_and_parameter_with_defaults(capsys):
 
 #: A small resolution per registered scene (tisph.scenes.SCENES) for the runs below.
 SMALL_N = {"sod": 32, "contact": 16, "square": 8, "kh": 8, "blob": 10, "gamma_sod": 32,
-           "gamma_contact": 32, "gamma_square": 8, "shock_bubble": 8, "water_air": 32}
+           "gamma_contact": 32, "gamma_square": 8, "shock_bubble": 8, "water_air": 32, "water_drop": 8}
 
 
 @pytest.mark.parametrize("scene_name", SCENES)

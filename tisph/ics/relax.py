@@ -56,3 +56,31 @@ def relax_to_uniform_pressure(state: ParticleState, config, pressure: float, cyc
         current = relaxed
     log.info("relaxed to uniform pressure in %d cycles: max |P/P0 - 1| %.3g -> %.3g", cycles, first, last)
     return current
+
+
+def energies_at_pressure(state: ParticleState, config, pressure: float) -> ParticleState:
+    """A copy of ``state`` whose every u_i is its own material's u(rho_i, P0), rho_i the density
+    of the formulation of ``config`` (a SimConfig) at the state's positions: P_i = P0 where the
+    formulation measures it, without moving a particle.  One density pass; where a formulation's
+    density depends on u (the energy form's default weight, (gamma_j - 1) m_j u_j) that is not
+    its fixed point.  Logs max |P/P0 - 1| before and after."""
+    from tisph.numerics.simulation import Simulation
+
+    out = state.copy()
+    errors = []
+    for settled in (False, True):
+        with Simulation(out, config) as sim:
+            sim.initialise()
+            derived, now = sim.derived(), sim.state()
+        errors.append(float(np.max(np.abs(derived["P"] / pressure - 1.0))))
+        if settled:
+            break
+        order = np.argsort(state.ids, kind="stable")  # the state's rows in id order
+        material = np.zeros(state.n, np.int32) if now.material is None else now.material
+        u = np.empty(state.n)
+        for k, eos in enumerate(config.material_table):
+            mine = material == k
+            u[mine] = eos.internal_energy(derived["rho"][mine], pressure)
+        out.u[order] = u
+    log.info("u from the density of %s at P0: max |P/P0 - 1| %.3g -> %.3g", config.formulation, *errors)
+    return out

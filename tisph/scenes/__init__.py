@@ -11,7 +11,7 @@ SCENES = {"kh": "tisph.scenes.kh", "blob": "tisph.scenes.blob", "square": "tisph
           "contact": "tisph.scenes.contact", "sod": "tisph.scenes.sod",
           "gamma_sod": "tisph.scenes.gamma_sod", "gamma_contact": "tisph.scenes.gamma_contact",
           "gamma_square": "tisph.scenes.gamma_square", "shock_bubble": "tisph.scenes.shock_bubble",
-          "water_air": "tisph.scenes.water_air"}
+          "water_air": "tisph.scenes.water_air", "water_drop": "tisph.scenes.water_drop"}
 
 
 def scene_declaration(name: str):

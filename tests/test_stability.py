@@ -109,3 +109,28 @@ def test_a_scene_case_is_the_scene_run_of_the_command_line(energy_results, tmp_p
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert suite.errors == summary["errors"] and suite.steps == summary["steps"]
     assert suite.errors["max_dP"] > 0.0
+
+
+def test_the_energy_form_holds_the_2d_contacts_of_ideal_gases_at_rest(energy_results):
+    """The stripes at 1:10, 1:100 and 1:1000 on one lattice (equal volumes): the energy form's
+    weights (gamma - 1) m u = P V are the same on both sides, so the state is its discrete
+    equilibrium and the particles stay at rest to rounding (quick: n = 8, two steps); the water
+    stripe finishes without a guard."""
+    _, results = energy_results
+    stripes = {r.case: r for r in results if "stripe" in r.case}
+    assert list(stripes) == ["stripe10", "stripe100", "stripe1000", "water_stripe"]
+    for name in ("stripe10", "stripe100", "stripe1000"):
+        r = stripes[name]
+        assert r.finished and r.n_particles == 64, r.result
+        assert r.errors["max_v_over_c"] < 1e-12 and r.errors["max_dP"] < 1e-3, r.errors
+    water = stripes["water_stripe"]
+    assert water.finished and not any(water.guards.values()), (water.result, water.guards)
+    assert water.errors["max_dP"] > 0.1  # the default weight jumps by 3.6 across the contact
+
+
+def test_a_formulation_without_the_cases_equation_of_state_is_refused_not_run():
+    case = next(c for c in stability.CASES if c.name == "water_stripe")
+    r = stability.run_case(case, "energy-seed", True, 10.0, 10)
+    assert r.result.startswith("refused: formulation 'energy-seed' takes the equations of state ideal, "
+                               "not material 1's 'stiffened'"), r.result
+    assert r.steps == 0 and r.n_particles == 64

@@ -26,15 +26,24 @@ a window around it, volume-weighted L1 as in the sod scene):
 * ``contact4``, ``kh_sharp``: scenes of ``tisph.scenes`` (the 1:4 contact; KH with step interfaces,
   n = 32, t = 1.5) with their own numerics and errors: a :class:`Case` names a scene and its
   ``--set`` overrides, so any scene can join the suite.
+* ``stripe10``, ``stripe100``, ``stripe1000``: 2D contacts at rest (tisph.ics.drop): the stripe
+  |y - 1/2| < 1/4 of density 10, 100 and 1000 (material 1) in gas of density 1 (material 0), two
+  ideal gases of gamma 5/3 at P = 1, one cubic lattice of 32 x 32 for both (equal volumes, masses
+  in the density ratio), t = 1; max |P/P0 - 1| and max |v| / c0 (c0 of each particle's material).
+* ``water_stripe``: the same stripe of water (a stiffened gas, gamma 4.4, p_inf 6e8 Pa, 1000
+  kg/m^3) in air (gamma 1.4, 1 kg/m^3) at 1e9 Pa, SI units, for 10 sound crossings of the water's
+  width (1.9e-3 s); the errors of the stripes.
 
 A run stops cleanly where the engine says it must (tisph.numerics.integrator.InstabilityError,
 tisph.numerics.neighbours.GridError), when its time step collapses so far that finishing would take more
 than the step limit (checked over 100 steps), or at the wall-clock limit: every case runs through
 the scenes' run loop, :class:`tisph.run.Runner`;
-any other exception is recorded as "crashed" with its message.  A failure is a finding: the suite
-records it and goes on.  Each row reports the result, the time reached, steps, the smallest dt,
-momentum and energy drift (Simulation.conservation), guard activations (kick_limit, u_floor,
-steps with unconverged smoothing lengths) and the error where an exact solution exists.
+a formulation that does not take a case (``energy-seed`` has no stiffened gas) is recorded as
+"refused" with the engine's reason; any other exception is recorded as "crashed" with its
+message.  A failure is a finding: the suite records it and goes on.  Each row reports the
+result, the time reached, steps, the smallest dt, momentum and energy drift
+(Simulation.conservation), guard activations (kick_limit, u_floor, steps with unconverged
+smoothing lengths) and the error where an exact solution exists.
 Writes DIR/stability.md and DIR/stability.csv; ``--quick`` runs tiny resolutions for the tests.
 """
 from __future__ import annotations
@@ -206,6 +215,44 @@ def sod_setup(quick: bool, gamma: float, **config) -> Setup:
                  0.02 if quick else 0.2, (0.5, 1.5), **config)
 
 
+def _rest_errors(p0: float, sound_speeds: np.ndarray) -> Callable:
+    """max |P/P0 - 1| and max |v| / c0 of a state at rest, c0 each particle's material's sound speed
+    in the initial state (``sound_speeds`` by material id)."""
+    def error(sim) -> dict:
+        state = sim.state()
+        c0 = sound_speeds[state.material]
+        return {"max_dP": float(np.max(np.abs(sim.derived()["P"] / p0 - 1.0))),
+                "max_v_over_c": float(np.max(np.linalg.norm(state.v, axis=1) / c0))}
+
+    return error
+
+
+def stripe_setup(quick: bool, ratio: float = 0.0) -> Setup:
+    """The 2D contact at rest of tisph.ics.drop: the stripe |y - 1/2| < 1/4 of density ``ratio``
+    in gas of density 1, two ideal gases of gamma 5/3 at P = 1 (``ratio`` 0: water, a stiffened
+    gas of gamma 4.4 and p_inf 6e8 Pa at 1000 kg/m^3, in air, gamma 1.4 at 1 kg/m^3, at 1e9 Pa,
+    SI units, t = 10 sound crossings of the water's width); one lattice of n per unit length."""
+    from tisph.ics.drop import region_initial_state
+    from tisph.numerics.eos import IdealGas
+    from tisph.scenes import water_drop
+
+    n = 8 if quick else 32
+    if ratio:
+        materials, rho, p0 = (IdealGas(5.0 / 3.0), IdealGas(5.0 / 3.0)), (1.0, ratio), 1.0
+    else:
+        materials, rho = (water_drop.AIR, water_drop.WATER), (water_drop.RHO_AIR, water_drop.RHO_WATER)
+        p0 = water_drop.DEFAULT_PRESSURE
+    c0 = np.array([float(eos.sound_speed(r, eos.internal_energy(r, p0))) for eos, r in zip(materials, rho)])
+    if ratio:
+        t_end = 0.02 if quick else 1.0
+    else:  # ten sound crossings of the water's width, 1/2
+        t_end = 1.0e-5 if quick else 10 * 0.5 / c0[1]
+    state = region_initial_state(n, materials=materials, rho_outer=rho[0], rho_inner=rho[1], pressure=p0,
+                                 shape="stripe", eta=ETA)
+    return Setup(state, dict(gamma=materials[0].gamma, balsara=True, materials=materials), t_end,
+                 _rest_errors(p0, c0), f"{n}x{n}")
+
+
 CASES = (Case("sedov", "2D Sedov-Taylor blast, pressure ratio 1e7", sedov_setup),
          Case("strong_tube", "shock tube, pressure ratio 1e5 (Toro test 3)", strong_tube_setup),
          Case("contact100", "contact at density ratio 100", lambda quick: contact_setup(100.0, quick)),
@@ -218,10 +265,18 @@ CASES = (Case("sedov", "2D Sedov-Taylor blast, pressure ratio 1e7", sedov_setup)
          Case("contact4", "the contact scene: 1:4 density jump, n = 400, t = 1", scene="contact",
               quick_sets=("run.n=64", "run.t_end=0.2")),
          Case("kh_sharp", "the KH scene with step interfaces, n = 32, t = 1.5", scene="kh",
-              sets=("kh.variant=sharp", "run.n=32", "run.t_end=1.5"), quick_sets=("run.n=10",)))
+              sets=("kh.variant=sharp", "run.n=32", "run.t_end=1.5"), quick_sets=("run.n=10",)),
+         *(Case(f"stripe{ratio}", f"2D contact at rest, density ratio {ratio} (the stripe)",
+                lambda quick, ratio=ratio: stripe_setup(quick, float(ratio))) for ratio in (10, 100, 1000)),
+         Case("water_stripe", "2D water-air contact at rest at 1e9 Pa, density ratio 1000", stripe_setup))
 
 
 # -- running a case ----------------------------------------------------------------------------
+
+class Refused(Exception):
+    """A formulation that does not take a case's set-up (an equation of state it has no form
+    for): the engine's one-line reason, recorded as the case's result."""
+
 
 @dataclass
 class CaseResult:
@@ -259,9 +314,13 @@ def _engine_run(case: Case, formulation: str, quick: bool, limits: dict, out: "C
 
     setup = case.build(quick)
     out.resolution, out.n_particles, out.t_end = setup.resolution, setup.state.n, setup.t_end
-    config = dict(setup.config, **variants.config_overrides(formulation))
-    sim = Simulation(setup.state, SimConfig(formulation=variants.base(formulation), kernel="cubic", eta=ETA,
-                                            **config))
+    config = SimConfig(formulation=variants.base(formulation), kernel="cubic", eta=ETA,
+                       **dict(setup.config, **variants.config_overrides(formulation)))
+    try:
+        config.validate()
+    except ValueError as exc:
+        raise Refused(str(exc)) from None
+    sim = Simulation(setup.state, config)
     runner = Runner([Run(formulation, sim)], t_end=setup.t_end, output_dt=setup.t_end, watch_signals=False,
                     **limits)
     return runner, (lambda: setup.error(sim) if setup.error is not None else {})
@@ -321,6 +380,8 @@ def run_case(case: Case, formulation: str, quick: bool, wall_limit: float, step_
                               else f"stopped: wall-clock limit {wall_limit:g} s at t = {sim.time:.4g}")
         except (InstabilityError, GridError) as exc:  # the initial passes
             out.result = f"stopped: {exc}"
+        except Refused as exc:
+            out.result = f"refused: {exc}"
         except KeyboardInterrupt:
             raise
         except Exception as exc:  # noqa: BLE001 - an unexpected failure is a finding, recorded with its message

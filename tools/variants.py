@@ -21,6 +21,9 @@ VARIANTS = {
     "energy+phase": ("energy", {"sph.h_from": "phase"},
                      "the energy form with H from the phase-weighted number density, continuous across "
                      "contacts (sph.h_from = phase)"),
+    "energy+lagged": ("energy", {"sph.weight": "lagged", "sph.weight_alpha": 0.0},
+                      "the energy form with the lagged volume weight x_j = V_j (sph.weight = lagged, "
+                      "sph.weight_alpha = 0; docs/materials.md)"),
     "standard+phase": ("standard", {"sph.h_from": "phase"},
                        "standard SPH with H from the phase-weighted number density (sph.h_from = phase)"),
     "standard+linear": ("standard", {"sph.gradient": "linear", "sph.reconstruct": "none"},

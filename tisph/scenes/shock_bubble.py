@@ -219,10 +219,15 @@ def draw_montage(path, montage: dict, formulations, *, window) -> None:
     plt.close(fig)
 
 
+def _p_inf(variant: str) -> float:
+    """The cylinder's p_inf: a liquid's (tisph.ics.shock_bubble.LIQUIDS), 0 for a gas."""
+    return LIQUIDS.get(variant, {}).get("p_inf", 0.0)
+
+
 def validate(params) -> None:
     variant = params[f"{NAME}.variant"]
     gamma = VARIANTS[variant][0]
-    p_inf = LIQUIDS.get(variant, {}).get("p_inf", 0.0)
+    p_inf = _p_inf(variant)
     if params["eos1.p_inf"] != p_inf:
         raise ValueError(f"shock_bubble.variant = {variant} has p_inf {p_inf:.6g}, "
                          f"got eos1.p_inf = {params['eos1.p_inf']:.6g}")
@@ -242,7 +247,7 @@ def derive(params) -> None:
     if params.source("eos1.gamma") in ("default", "scene"):
         params.set("eos1.gamma", VARIANTS[variant][0], source="scene")
     if params.source("eos1.p_inf") in ("default", "scene"):
-        params.set("eos1.p_inf", LIQUIDS.get(variant, {}).get("p_inf", 0.0), source="scene")
+        params.set("eos1.p_inf", _p_inf(variant), source="scene")
 
 
 FRAMES = Frames(field=lambda params: params[f"{NAME}.field"],

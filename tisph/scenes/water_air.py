@@ -80,15 +80,20 @@ def crossing(x, values, level: float, from_right: bool) -> float:
     return float(x0 + (level - v0) * (x1 - x0) / (v1 - v0))
 
 
+def wave_levels(left: RiemannState, right: RiemannState, p_star: float) -> tuple:
+    """The pressures that locate the rarefaction's head and the shock (module docstring)."""
+    return left.P - HEAD_DROP * (left.P - p_star), 0.5 * (p_star + right.P)
+
+
 def wave_positions(x, P, material, left: RiemannState, right: RiemannState, p_star: float) -> dict:
     """x of the rarefaction's head, the contact and the shock (module docstring) inside WINDOW."""
     inside = (x >= WINDOW[0]) & (x <= WINDOW[1])
     x, P, material = x[inside], P[inside], material[inside]
-    head = crossing(x, P, left.P - HEAD_DROP * (left.P - p_star), from_right=False)
-    shock = crossing(x, P, 0.5 * (p_star + right.P), from_right=True)
+    head_level, shock_level = wave_levels(left, right, p_star)
     last_water = np.max(x[material == 0])
     first_air = np.min(x[(material == 1) & (x > last_water)], initial=np.inf)
-    return {"head": head, "contact": 0.5 * (last_water + first_air), "shock": shock}
+    return {"head": crossing(x, P, head_level, from_right=False), "contact": 0.5 * (last_water + first_air),
+            "shock": crossing(x, P, shock_level, from_right=True)}
 
 
 def evaluate(run, params) -> dict:
@@ -99,13 +104,14 @@ def evaluate(run, params) -> dict:
     errors = sod.l1_errors(x, fields, exact_fn(x, t), WINDOW)
     errors["L1_rho"] /= left.rho
     errors["L1_P"] /= left.P
-    p_star, _ = solve_star(left, right, materials=tube_materials(params))
+    p_star, v_star = solve_star(left, right, materials=tube_materials(params))
     found = wave_positions(x, fields["P"], fields["material"], left, right, p_star)
     fine = np.linspace(*WINDOW, 200001)
-    exact = exact_fn(fine, t)
-    expected = {"head": crossing(fine, exact["P"], left.P - HEAD_DROP * (left.P - p_star), from_right=False),
-                "contact": INTERFACE + solve_star(left, right, materials=tube_materials(params))[1] * t,
-                "shock": crossing(fine, exact["P"], 0.5 * (p_star + right.P), from_right=True)}
+    exact_P = exact_fn(fine, t)["P"]
+    head_level, shock_level = wave_levels(left, right, p_star)
+    expected = {"head": crossing(fine, exact_P, head_level, from_right=False),
+                "contact": INTERFACE + v_star * t,
+                "shock": crossing(fine, exact_P, shock_level, from_right=True)}
     for wave, position in found.items():
         errors[f"x_{wave}"] = position
         errors[f"rel_error_{wave}"] = (position - expected[wave]) / (expected[wave] - INTERFACE)

@@ -115,7 +115,9 @@ def test_the_energy_form_holds_the_2d_contacts_of_ideal_gases_at_rest(energy_res
     """The stripes at 1:10, 1:100 and 1:1000 on one lattice (equal volumes): the energy form's
     weights (gamma - 1) m u = P V are the same on both sides, so the state is its discrete
     equilibrium and the particles stay at rest to rounding (quick: n = 8, two steps); the water
-    stripe finishes without a guard."""
+    stripe finishes without a guard, its default weight for a stiffened gas (the pressure weight,
+    P V on both sides) within 1e-2 of P0 (measured 6.8e-4; the seed's weight is 0.285 off at
+    n = 32, docs/materials.md)."""
     _, results = energy_results
     stripes = {r.case: r for r in results if "stripe" in r.case}
     assert list(stripes) == ["stripe10", "stripe100", "stripe1000", "water_stripe"]
@@ -125,7 +127,7 @@ def test_the_energy_form_holds_the_2d_contacts_of_ideal_gases_at_rest(energy_res
         assert r.errors["max_v_over_c"] < 1e-12 and r.errors["max_dP"] < 1e-3, r.errors
     water = stripes["water_stripe"]
     assert water.finished and not any(water.guards.values()), (water.result, water.guards)
-    assert water.errors["max_dP"] > 0.1  # the default weight jumps by 3.6 across the contact
+    assert water.errors["max_dP"] < 1e-2
 
 
 def test_a_formulation_without_the_cases_equation_of_state_is_refused_not_run():

@@ -15,6 +15,7 @@ from tisph.params import Parameters
 from tisph.scenes import water_air
 
 WATER, AIR = eos.StiffenedGas(4.4, 6.0e8), eos.IdealGas(1.4)
+HELIUM = eos.IdealGas(5.0 / 3.0)
 
 
 def test_the_stiffened_gas_in_numpy():
@@ -112,6 +113,73 @@ def test_the_lagged_pressure_weight_stops_with_a_diagnostic(tmp_path, capsys):
     assert code != 0 and summary["status"].startswith("unstable: time step collapsed"), summary["status"]
 
 
+def test_the_default_weight_is_the_pressure_weight_for_the_energy_form_with_a_liquid_only():
+    from tisph.numerics.config import SimConfig
+
+    assert SimConfig().volume_weight == "energy"
+    assert SimConfig(gamma=1.4, materials=(AIR, HELIUM)).volume_weight == "energy"
+    liquid = dict(gamma=4.4, materials=(WATER, AIR))
+    assert SimConfig(**liquid).volume_weight == "pressure"
+    assert SimConfig(formulation="standard", **liquid).volume_weight == "energy"
+    assert SimConfig(weight="energy", **liquid).volume_weight == "energy"
+    assert water_air.SCENE.defaults["sph.weight"] == "energy"
+
+
+@pytest.fixture(scope="module")
+def pressure_tube():
+    """The energy form with the pressure weight on the tube at n = 100 (t = 2.4e-4 s)."""
+    run = tisph.scene("water_air", n=100, set={"sph.weight": "pressure"})
+    run.advance(run.params["run.t_end"])
+    sim = run.ctx.runs[0].sim
+    out = (sim.store.arrays(("up", "m", "rho", "P", "cs", "material", "volume")), sim.conservation(),
+           dict(sim.stats.guards), run.errors()["energy"])
+    run.close()
+    return out
+
+
+def test_the_pressure_weight_keeps_the_pressure_positive_and_fires_no_guard(pressure_tube):
+    """x_j = P_j V_j > 0 with V_j j's volume at the smoothed pressure (docs/physics.md): P_i = y_i > 0
+    everywhere (measured lowest 4.5e4 Pa at n = 100, where the seed's weight goes down to -3e7) and
+    no guard, momentum and energy kept; its rho_i is i's material's at P_i and u_i and its stored
+    volume m_i / rho_i, so P_i and c_i are the equation of state's there (to the last kick's change
+    of u).  Its soft liquid puts the waves 16% (contact) and 25% (shock) ahead at n = 100: the bound
+    is loose."""
+    store, conservation, guards, errors = pressure_tube
+    assert store["P"].min() > 0.0 and errors["min_P"] > 0.0
+    assert all(count == 0 for count in guards.values()), guards
+    assert conservation["momentum"] < 1e-12 and conservation["energy"] < 1e-4  # measured 8.2e-6
+    for k, gas in enumerate((WATER, AIR)):
+        mine = store["material"] == k
+        rho, u, P = store["rho"][mine], store["up"][mine], store["P"][mine]
+        scale = P + gas.gamma * getattr(gas, "p_inf", 0.0)  # u kicked since the pass: 1e-4 as above
+        assert np.max(np.abs(gas.pressure(rho, u) - P) / scale) < 1e-4
+        np.testing.assert_allclose(store["cs"][mine], gas.sound_speed(rho, u), rtol=1e-4)
+        np.testing.assert_allclose(store["volume"][mine], store["m"][mine] / rho, rtol=1e-12)
+    assert abs(errors["rel_error_head"]) < 0.05 and 0.0 < errors["rel_error_shock"] < 0.4
+
+
+def test_more_passes_bring_the_pressure_weight_towards_its_fixed_point():
+    """sph.weight_iterations: each pass moves the stored volumes towards the fixed point
+    y_i = sum_j P_j V_j(P_j) W_ij by the factor g = gamma p_inf / (P + gamma p_inf) (0.725 in the water
+    at 1e9 Pa, docs/physics.md): the volumes' change from one pass to the next at the initial density
+    solution (the scene's build) with 0, 1 and 2 further passes shrinks by g in the water's interior
+    (measured 0.7254 and 0.7250) and by at least g at the contact."""
+    volumes = []
+    for passes in (0, 1, 2):
+        run = tisph.scene("water_air", n=100, set={"sph.weight": "pressure", "sph.weight_iterations": passes})
+        a = run.ctx.runs[0].sim.store.arrays(("ids", "volume", "material", "x"))
+        order = np.argsort(a["ids"])
+        volumes.append(a["volume"][order])
+        water, x = a["material"][order] == 0, a["x"][order, 0]
+        run.close()
+    change = [volumes[k + 1][water] / volumes[k][water] - 1.0 for k in (0, 1)]
+    g = 4.4 * 6e8 / (1e9 + 4.4 * 6e8)
+    interior = (x[water] > 0.2) & (x[water] < 1.2)
+    assert np.min(np.abs(change[0][interior])) > 1e-5
+    np.testing.assert_allclose(change[1][interior] / change[0][interior], g, rtol=0.01)
+    assert 0.0 < np.max(np.abs(change[1])) < g * np.max(np.abs(change[0]))
+
+
 def test_a_lagged_volume_weight_restarts_bit_for_bit(tmp_path, capsys):
     """alpha = 0 (x_j = V_j): the stored volumes travel with the snapshot."""
     argv = ["--n", "100", "--t-end", "4e-6", "--set", "sph.weight=lagged", "--set", "sph.weight_alpha=0",
@@ -138,7 +206,11 @@ def test_a_lagged_volume_weight_restarts_bit_for_bit(tmp_path, capsys):
      "error: formulation 'energy-seed' takes the equations of state ideal, not material 0's 'stiffened'"),
     (["--formulation", "standard", "--set", "sph.weight=lagged"],
      "error: sph.weight 'lagged' is the energy form's, not 'standard'"),
-    (["--set", "sph.h_from=phase"], "error: sph.h_from 'phase' takes its weights from ideal gases")])
+    (["--set", "sph.h_from=phase"], "error: sph.h_from 'phase' takes its weights from ideal gases"),
+    (["--formulation", "standard", "--set", "sph.weight_iterations=2"],
+     "error: sph.weight_iterations applies to the energy form's sph.weight 'pressure', not 'energy' "
+     "(standard)"),
+    (["--set", "sph.weight_iterations=-1"], "error: sph.weight_iterations must be >= 0, got -1")])
 def test_bad_stiffened_gas_input_is_refused_in_one_line(setting, message, tmp_path, capsys):
     out = tmp_path / "never"
     assert main(water_air.SCENE, [*setting, "--out", str(out)]) == 2

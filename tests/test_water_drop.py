@@ -1,6 +1,7 @@
 """The water drop at rest in air (tisph.scenes.water_drop) and its set-up (tisph.ics.drop): the
-lattice per material, the errors of a short --compare run, the energy form's lagged weight holding
-the drop, the start from each formulation's own density, and bad input refused in one line."""
+lattice per material, the errors of a short --compare run, the energy form's pressure and lagged
+weights holding the drop and the seed's not, the start from each formulation's own density, and bad
+input refused in one line."""
 import json
 import math
 
@@ -63,19 +64,19 @@ def compare(tmp_path_factory):
 
 
 def test_compare_records_both_bounds_and_the_end(compare):
-    """At P0 = 1e9 Pa both formulations leave the 1% pressure bound at t = 0: standard SPH's air
-    next to the water sums the water's masses (max |P/P0 - 1| of hundreds, measured 212 at n = 16)
-    and the energy form's default weight (gamma - 1) m u jumps by 3.6 across the contact (0.90
-    at t = 0); the energy form's worst pressure error is at least 10 times below standard's and
-    its drop keeps its area better."""
+    """At P0 = 1e9 Pa standard SPH leaves the 1% pressure bound at t = 0 (its air next to the water
+    sums the water's masses: max |P/P0 - 1| of hundreds, measured 212 at n = 16), while the energy
+    form's default weight for a stiffened gas (the pressure weight, P_j V_j on both sides of the
+    contact) holds both bounds (measured max |P/P0 - 1| 6.1e-4 over the run, the area -1.2e-4)."""
     out, summary = compare
     errors = summary["errors"]
+    assert errors["standard.t_leave_P"] == 0.0
+    assert errors["energy.t_leave_P"] is None and errors["energy.t_leave_A"] is None
     for formulation in ("standard", "energy"):
-        assert errors[f"{formulation}.t_leave_P"] == 0.0
         assert summary["conservation"][formulation]["momentum"] < 1e-12
-    assert 0.5 < errors["energy.max_dP_worst"] < 1.0
-    assert errors["standard.max_dP_worst"] > 10 * errors["energy.max_dP_worst"]
-    assert abs(errors["energy.area_error"]) < abs(errors["standard.area_error"])
+    assert errors["energy.max_dP_worst"] < 0.003
+    assert errors["standard.max_dP_worst"] > 1e4 * errors["energy.max_dP_worst"]
+    assert abs(errors["energy.area_error"]) < 1e-3 < abs(errors["standard.area_error"])
     tcross = summary["water_drop"]["t_cross"]
     assert tcross == pytest.approx(0.5 / math.sqrt(4.4 * (1e9 + 6e8) / 1000.0), rel=1e-12)
     assert summary["t_end"] == pytest.approx(0.5 * tcross, rel=1e-9)
@@ -89,18 +90,21 @@ def test_compare_records_both_bounds_and_the_end(compare):
         assert (out / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_the_lagged_volume_weight_holds_the_drop(tmp_path, compare):
-    """The energy form with x_j = V_j (sph.weight = lagged, alpha 0): weights continuous across
-    the contact, the pressure within 1% and the area within 1% for half a crossing (measured
-    max |P/P0 - 1| 9e-4, the lattice's own kernel-sum error 2.4e-4 times 7 in the water), where the
-    default weight of the same run is off by 0.90."""
-    summary = run_cli([*SHORT, "--formulation", "energy", "--set", "sph.weight=lagged",
-                       "--set", "sph.weight_alpha=0", "--no-frames"], tmp_path)
+@pytest.mark.parametrize("weight, bound", [
+    (["--set", "sph.weight=lagged", "--set", "sph.weight_alpha=0"], 0.003),
+    (["--set", "sph.weight=energy"], None)])
+def test_the_lagged_volume_weight_holds_the_drop_and_the_seeds_weight_does_not(tmp_path, weight, bound):
+    """x_j = V_j (sph.weight = lagged, alpha 0): weights continuous across the contact, the pressure
+    within 1% and the area within 1% for half a crossing (measured max |P/P0 - 1| 9e-4, the lattice's
+    own kernel-sum error 2.4e-4 times 7 in the water).  The seed's (gamma - 1) m u = (P + gamma
+    p_inf) V jumps by 3.6 across the contact: off by 0.90 at t = 0."""
+    summary = run_cli([*SHORT, "--formulation", "energy", *weight, "--no-frames"], tmp_path)
     errors = summary["errors"]
-    assert errors["t_leave_P"] is None and errors["t_leave_A"] is None
-    assert errors["max_dP_worst"] < 0.003
-    assert errors["max_dP_worst"] < compare[1]["errors"]["energy.max_dP_worst"] / 100
-    assert abs(errors["area_error"]) < 1e-3
+    if bound:
+        assert errors["t_leave_P"] is None and errors["t_leave_A"] is None
+        assert errors["max_dP_worst"] < bound and abs(errors["area_error"]) < 1e-3
+    else:
+        assert errors["t_leave_P"] == 0.0 and 0.5 < errors["max_dP_worst"] < 1.0
 
 
 def test_the_own_start_is_at_p0_where_each_formulation_measures_it(tmp_path, compare):

@@ -20,7 +20,7 @@ each particle counts 1 / kappa_j, its phase weight (tisph.numerics.phase; energy
 formulations)."""
 GRADIENTS = ("kernel", "linear")
 RECONSTRUCTIONS = ("none", "linear")
-WEIGHTS = ("energy", "lagged")
+WEIGHTS = ("auto", "energy", "lagged", "pressure")
 
 
 def _declared(default, help: str, section: str = "sph", **declaration):
@@ -96,13 +96,18 @@ class SimConfig:
         "where a particle within a pair's supports compresses faster than this (-div v H / c, weighted "
         "by the compression's share of grad v; gone at twice it): shocks (docs/physics.md)", above=0.0)
     weight: str = _declared(
-        "energy", "the energy form's volume weight x_j, y_i = sum_j x_j W_ij and V_i = x_i / y_i: energy, "
-        "(gamma_j - 1) m_j u_j (Makino 2010), or lagged, P_j^alpha V_j with P_j and V_j = x_j / y_j from "
-        "the previous step (P_i then from the equation of state at m_i / V_i; docs/materials.md)",
+        "auto", "the energy form's volume weight x_j, y_i = sum_j x_j W_ij and V_i = x_i / y_i: auto, "
+        "pressure where a material is a stiffened gas, else energy; energy, "
+        "(gamma_j - 1) m_j u_j (Makino 2010); lagged, P_j^alpha V_j with P_j and V_j = x_j / y_j from "
+        "the previous step (P_i then from the equation of state at m_i / V_i); or pressure, P_j V_j "
+        "with V_j j's volume at the last pass's smoothed pressure (P_i = y_i; docs/materials.md)",
         choices=WEIGHTS)
     weight_alpha: float = _declared(
         1.0, "with weight = lagged: the exponent alpha of x_j = P_j^alpha V_j (1: the pressure, 0: the "
         "volume alone)", at_least=0.0, at_most=1.0)
+    weight_iterations: int = _declared(
+        0, "with weight = pressure: further density passes per step, each from the volumes of the last, "
+        "towards the fixed point y_i = sum_j P_j V_j(P_j) W_ij (docs/materials.md)", at_least=0)
     materials: tuple = ()  # the equations of state of materials 0 .. N-1 (tisph.numerics.eos)
 
     def __post_init__(self):
@@ -122,6 +127,14 @@ class SimConfig:
     def stiff(self) -> bool:
         """Whether a material has a stiffness p_inf > 0 (a stiffened gas, compiled into the kernels)."""
         return self.multi_material and eos_stiff(self.materials)
+
+    @property
+    def volume_weight(self) -> str:
+        """The energy form's weight this run takes (``weight`` with auto resolved): pressure for the
+        energy form with a stiffened gas, else the seed's energy; the other formulations' is energy."""
+        if self.weight != "auto":
+            return self.weight
+        return "pressure" if self.stiff and self.formulation == "energy" else "energy"
 
     @property
     def uses_correction(self) -> bool:
@@ -160,9 +173,12 @@ class SimConfig:
             raise ValueError(f"a run has at most {MAX_MATERIALS} materials, got {len(self.materials)}")
         if self.materials and self.materials[0].gamma != self.gamma:
             raise ValueError(f"material 0 has {name('gamma')} = {self.gamma}, not {self.materials[0]}")
-        if self.weight != "energy" and self.formulation != "energy":
+        if self.weight not in ("auto", "energy") and self.formulation != "energy":
             raise ValueError(f"{name('weight')} {self.weight!r} is the energy form's, "
                              f"not {self.formulation!r}'s")
+        if self.weight_iterations and self.volume_weight != "pressure":
+            raise ValueError(f"{name('weight_iterations')} applies to the energy form's {name('weight')} "
+                             f"'pressure', not {self.volume_weight!r} ({self.formulation})")
         if self.stiff and self.h_from == "phase":
             raise ValueError(f"{name('h_from')} 'phase' takes its weights from ideal gases: this run has a "
                              f"stiffened gas")

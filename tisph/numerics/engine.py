@@ -83,7 +83,7 @@ class EngineKey:
                    gradient=config.gradient, reconstruct=config.reconstruct,
                    conductivity_signal=(config.conductivity_signal if config.conductivity > 0.0
                                         else "pressure"), materials=config.multi_material,
-                   stiff=config.stiff, weight=config.weight)
+                   stiff=config.stiff, weight=config.volume_weight)
 
 
 @ti.data_oriented

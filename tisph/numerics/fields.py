@@ -103,8 +103,9 @@ PARTICLE_FIELDS = (
     F("material", "Material ids of the particles: their rows of the run's material table (equation of "
       "state and its parameters, tisph.numerics.eos; runs of more than one material)", "MaterialIDs",
       dtype="i32", when="materials", carry="persistent", role="state", comoving=False),
-    F("volume", "Volumes V_i = x_i / y_i of the particles from their last density pass, from which the "
-      "next step's lagged volume weights are taken (sph.weight = lagged, docs/materials.md)", "Volumes",
+    F("volume", "Volumes V_i of the particles from their last density pass, from which the next pass's "
+      "volume weights are taken: x_i / y_i (sph.weight = lagged) or the volume of the particle's "
+      "material at the smoothed pressure (sph.weight = pressure; docs/materials.md)", "Volumes",
       VOLUME, 3.0, when="weight", carry="persistent", role="state"),
     F("scratch", "Scratch of the smoothing-length iteration"),
     F("h_next", "The last Newton proposals for the kernel support radii H (the next step starts its "

@@ -62,7 +62,7 @@ class ParticleStore:
         self._transfers = {}  # names -> (kernel, layout, real columns, int columns)
         self.has_curl = curl
         # stiff: a material table with a stiffened gas (p_inf > 0, tisph.numerics.eos), compiled in;
-        # weight: the energy form's lagged volume weight and its stored volumes (sph.weight = lagged)
+        # weight: the energy form's volume weight from stored volumes (sph.weight = lagged or pressure)
         if stiff and not materials:
             raise ValueError("a stiffened gas needs the material table (a run of several materials)")
         self.stiff = stiff

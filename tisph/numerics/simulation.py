@@ -123,9 +123,9 @@ class Simulation:
             raise ValueError(f"internal energies must be positive (min {state.u.min():.4g})")
         if np.any(state.h <= 0):
             raise ValueError(f"support radii must be positive (min {state.h.min():.4g})")
-        if self.config.weight != "energy" and state.volume is None:
-            raise ValueError(f"sph.weight = {self.config.weight} starts from the particle volumes of the "
-                             f"initial state, and this one has none (its initial conditions give none)")
+        if self.config.volume_weight != "energy" and state.volume is None:
+            raise ValueError(f"sph.weight = {self.config.volume_weight} starts from the particle volumes of "
+                             f"the initial state, and this one has none (its initial conditions give none)")
         if state.volume is not None and not np.all(state.volume > 0):
             raise ValueError(f"particle volumes must be positive (min {state.volume.min():.4g})")
         materials = len(self.config.material_table)
@@ -213,9 +213,16 @@ class Simulation:
         self.stats.seconds["force"] += _time.perf_counter() - t0
 
     def _update_volumes(self) -> None:
-        """The lagged weight's volumes after the force pass, this pass's x_i / y_i (docs/materials.md)."""
-        if self.config.weight == "lagged":
+        """The stored volumes of the lagged and the pressure weights after the force pass, from this
+        pass (docs/materials.md)."""
+        if self.config.volume_weight in ("lagged", "pressure"):
             self.engine.form.update_volumes()
+
+    def _iterate_weights(self) -> None:
+        """sph.weight_iterations further density passes, each from the volumes of the last."""
+        for _ in range(self.config.weight_iterations):
+            self.engine.form.update_volumes()
+            self._density()
 
     def _close(self, half_dt: float) -> None:
         dt_next, bad, guard_total = self.integrator.close(half_dt)
@@ -245,6 +252,7 @@ class Simulation:
         """
         self._neighbours()
         self._density()
+        self._iterate_weights()
         if self.store.kappa is not None:
             a = self.store.arrays(("u", "P", "material"))
             w = a["u"]
@@ -288,6 +296,7 @@ class Simulation:
         self.stats.seconds["integrate"] += _time.perf_counter() - t0
         self._neighbours()
         self._density()
+        self._iterate_weights()
         if self.visc is not None:
             # backward Euler over the step with this density pass's div v and c (new time level)
             self.visc.evolve(dt)

@@ -134,6 +134,9 @@ SCENE = Scene(
     description="The water-air shock tube (Saurel & Abgrall 1999): water, a stiffened gas, at 1e9 Pa against "
                 "air at 1e5 Pa, SI units, against the exact two-material Riemann solution.",
     dim=lambda params: 1, defaults={
-        "run.n": 500, "run.t_end": 2.4e-4, "run.output_dt": 2.4e-4, **state_parameters()},
+        # the seed's weight: the waves within 1% at n = 500, where the pressure weight's liquid, slow to
+        # stiffen at low P, runs them 3 - 6% ahead (docs/materials.md)
+        "run.n": 500, "run.t_end": 2.4e-4, "run.output_dt": 2.4e-4, "sph.weight": "energy",
+        **state_parameters()},
     materials=(WATER, AIR),
     build=build, evaluate=evaluate, finish=finish, outputs=("profile.png",))

@@ -221,7 +221,9 @@ def draw_pressures(path, runs, params) -> None:
         ax.set_xlim(0, BOX[0])
         ax.set_ylim(0, BOX[1])
         config = run.sim.config
-        weight = f", lagged weight, alpha {config.weight_alpha:g}" if config.weight == "lagged" else ""
+        weight = f", {config.volume_weight} weight" if config.formulation == "energy" else ""
+        if config.volume_weight == "lagged":
+            weight += f", alpha {config.weight_alpha:g}"
         ax.set_title(f"{run.formulation}{weight}, t = {run.sim.time / crossing_time(params):.3g} t_cross\n"
                      f"max |P/P0 - 1| = {np.max(np.abs(dP)):.3g}", fontsize=9)
     fig.colorbar(image, ax=axes[0].tolist(), label="P / P0 - 1 (clipped)", shrink=0.85)

@@ -238,12 +238,20 @@ class SymmetrisedFormulation:
         return c
 
     @ti.func
+    def gamma_p_inf(self, i):
+        """gamma_i p_inf,i of particle i's material (0 unless a stiffened gas is compiled in)."""
+        gp = 0.0
+        if ti.static(self.stiff):
+            gp = self.store.material_constant(i, "gamma_p_inf")
+        return gp
+
+    @ti.func
     def eos_pressure(self, i, rho, u):
         """P of particle i's material at density ``rho`` and energy ``u``: (gamma_i - 1) rho u, less
         gamma_i p_inf,i for a stiffened gas (tisph.numerics.eos)."""
         P = self.gamma_minus_1(i) * rho * u
         if ti.static(self.stiff):
-            P -= self.store.material_constant(i, "gamma_p_inf")
+            P -= self.gamma_p_inf(i)
         return P
 
 

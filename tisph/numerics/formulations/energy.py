@@ -60,7 +60,8 @@ class EnergySPH(GatherFormulation):
     @property
     def general(self) -> bool:
         """Whether P_i comes from the equation of state at rho_i = m_i y_i / x_i rather than being
-        y_i itself: the seed's weight with a stiffened gas, or the lagged weight (docs/materials.md)."""
+        y_i itself: the seed's weight with a stiffened gas, or the lagged weight (docs/materials.md);
+        the pressure weight keeps P_i = y_i."""
         return (self.stiff and self.weight == "energy") or self.weight == "lagged"
 
     @property
@@ -72,13 +73,17 @@ class EnergySPH(GatherFormulation):
     @ti.func
     def pressure_weight(self, j):
         """x_j (docs/materials.md, "A liquid among gases"): (gamma_j - 1) m_j u_j, the weight of j in
-        Pbar (several materials), or with sph.weight = lagged P_j^alpha V_j, P_j of j's material at
-        m_j / V_j and u_j, V_j = x_j / y_j of j's last density pass (store.volume)."""
+        Pbar (several materials); with sph.weight = lagged P_j^alpha V_j, P_j of j's material at
+        m_j / V_j and u_j, V_j = x_j / y_j of j's last density pass (store.volume); with sph.weight =
+        pressure P_j V_j the same way, V_j j's volume at the last pass's smoothed pressure."""
         st = self.store
         x = 0.0
         if ti.static(self.weight == "lagged"):
             V = st.volume[j]
             x = ti.pow(self.eos_pressure(j, st.m[j] / V, st.up[j]), st.constant("weight_alpha")) * V
+        elif ti.static(self.weight == "pressure"):
+            V = st.volume[j]
+            x = self.eos_pressure(j, st.m[j] / V, st.up[j]) * V
         else:
             x = self.gamma_minus_1(j) * st.m[j] * st.up[j]
         return x
@@ -108,7 +113,9 @@ class EnergySPH(GatherFormulation):
         else:
             st.q[i] = q
             st.P[i] = self.gamma_minus_1(i) * q
-        if ti.static(not self.general):
+        if ti.static(self.weight == "pressure"):  # i's material's density at P_i = y_i and u_i
+            st.rho[i] = (q + self.gamma_p_inf(i)) / (self.gamma_minus_1(i) * st.up[i])
+        elif ti.static(not self.general):
             st.rho[i] = tot[k + 2]
         a = 0.0
         if ti.static(not self.fixed_h):
@@ -177,8 +184,15 @@ class EnergySPH(GatherFormulation):
 
     @ti.kernel
     def update_volumes(self):
-        """sph.weight = lagged: V_i = x_i / y_i of this step's density pass, from which the next step's
-        weights are taken (after the force pass, which used the old ones)."""
+        """The volumes from which the next pass's weights are taken (after the force pass, which used
+        the old ones): sph.weight = lagged, V_i = x_i / y_i of this pass; sph.weight = pressure,
+        V_i = m_i / rho_i = (gamma_i - 1) m_i u_i / (y_i + gamma_i p_inf,i), the volume of i's material
+        at i's energy and the smoothed pressure y_i (tisph.numerics.eos.StiffenedGas), which leaves a
+        volume error a gain of gamma p_inf / (P + gamma p_inf) < 1 in the next weight, where x_i / y_i
+        leaves one of gamma p_inf / P (docs/physics.md)."""
         st = self.store
         for i in range(st.size()):
-            st.volume[i] = self.pressure_weight(i) / st.q[i]
+            if ti.static(self.weight == "pressure"):
+                st.volume[i] = st.m[i] / st.rho[i]
+            else:
+                st.volume[i] = self.pressure_weight(i) / st.q[i]

@@ -2,7 +2,7 @@
 on the main job's numerics, beside the machine's memory bandwidth (a STREAM triad).
 
     python benchmarks/bench_passes.py [--n 64,128,512] [--repeats 5] [--formulation energy]
-                                      [--json out.json]
+                                      [--force-pass auto] [--json out.json]
 
 For each resolution n the KH scene's initial state (``tisph kh --n N``, the scene's defaults) is
 stepped 5 times, then ``--repeats`` rounds, each running every pass three times on the same state,
@@ -73,23 +73,25 @@ def triad_bandwidth(repeats: int) -> float:
     return 3 * 8 * TRIAD_ENTRIES / statistics.median(times)
 
 
-def kh_simulation(n: int, formulation: str, steps: int = 5):
-    """The KH scene at resolution ``n`` with its defaults (``tisph kh --n N``), ``steps`` steps in."""
+def kh_simulation(n: int, formulation: str, steps: int = 5, force_pass: str = "auto"):
+    """The KH scene at resolution ``n`` with its defaults (``tisph kh --n N``) and ``force_pass``
+    (sph.force_pass), ``steps`` steps in."""
     from tisph.numerics.simulation import Simulation
     from tisph.scenes import kh
     from tisph.scenes.runs import sim_config
 
     params = kh.SCENE.parameters()
     params.set("run.n", n)
+    params.set("sph.force_pass", force_pass)
     sim = Simulation(kh.SCENE.build(params), sim_config(kh.SCENE, params, formulation))
     for _ in range(steps):
         sim.step()
     return sim
 
 
-def profile(n: int, formulation: str, repeats: int, bandwidth: float) -> dict:
+def profile(n: int, formulation: str, repeats: int, bandwidth: float, force_pass: str = "auto") -> dict:
     """The median seconds of each pass at resolution ``n`` (module docstring)."""
-    sim = kh_simulation(n, formulation)
+    sim = kh_simulation(n, formulation, force_pass=force_pass)
     engine, config = sim.engine, sim.config
     dt = sim.timestep()
     passes = {"neighbours": sim.grid.build,
@@ -137,6 +139,7 @@ def main() -> None:
     parser.add_argument("--n", default="64,128,512", help="resolutions, comma-separated")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--formulation", default="energy")
+    parser.add_argument("--force-pass", default="auto", help="sph.force_pass: auto, gather or symmetric")
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args()
 
@@ -148,7 +151,7 @@ def main() -> None:
           f"({os.cpu_count()} cores, load {os.getloadavg()[0]:.1f})")
     results = []
     for n in (int(s) for s in args.n.split(",")):
-        r = profile(n, args.formulation, args.repeats, bandwidth)
+        r = profile(n, args.formulation, args.repeats, bandwidth, args.force_pass)
         results.append(r)
         per_step = r["step_us_per_particle"]
         print(f"n = {n}: {r['particles']} particles, {r['pairs'] / r['particles']:.1f} pairs per particle, "

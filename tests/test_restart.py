@@ -175,28 +175,30 @@ def test_2d_energy_form_restart_is_bitwise_and_a_naive_one_is_not(tmp_path):
     assert 1e-9 < dx < 1e-4  # measured 2.8e-6
 
 
-def test_one_thread_and_two_threads_agree_to_rounding(tmp_path):
-    """With one thread every loop runs serially (tisph.backend.one_thread).  The pair sums are the
-    same gathers in the same order, but the serial and the parallel loop are compiled separately
-    and Taichi's fast-math code generation may round them differently, so the two trajectories
-    agree to rounding (not bit for bit, unlike a restart at the same thread count)."""
+@pytest.mark.parametrize("scene, argv", [
+    ("square", ["--n", "16", "--t-end", "0.1"]),
+    ("kh", ["--n", "16", "--t-end", "0.1", "--formulation", "standard"]),
+    ("kh", ["--n", "16", "--t-end", "0.1", "--set", "sph.force_pass=symmetric"]),
+])
+def test_one_thread_and_two_threads_agree_bit_for_bit(tmp_path, scene, argv):
+    """Every loop compiles the same on any number of threads (tisph.backend.serial_loops: the pair
+    loops always parallel), every pair sum has one order (the gathers' per particle, the symmetric
+    force pass's by colour, tisph.numerics.colouring) and every reduction is exact (min, max,
+    integer counts): a one-thread and a two-thread run end bit for bit the same."""
     finals, steps = [], []
     for threads in (1, 2):
         out = tmp_path / f"threads{threads}"
-        cmd = [sys.executable, "-m", "tisph.apps.square", "--n", "16", "--t-end", "0.1",
+        cmd = [sys.executable, "-m", f"tisph.apps.{scene}", *argv,
                "--threads", str(threads), "--no-frames", "--quiet", "--out", str(out)]
         done = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ), timeout=300)
         assert done.returncode == 0, done.stderr
         finals.append(io.load(snapshots(out)[-1]))
         steps.append(json.loads((out / "summary.json").read_text())["steps"])
-    assert steps[0] == steps[1] > 25
+    assert steps[0] == steps[1] > 10
     one, two = finals
     assert one.time == two.time
-    assert np.array_equal(one.state.ids, two.state.ids)
-    for name in ("x", "v", "u", "h"):
-        a, b = getattr(one.state, name), getattr(two.state, name)
-        scale = float(np.max(np.abs(a)))
-        assert np.max(np.abs(a - b)) <= 1e-12 * scale, (name, float(np.max(np.abs(a - b))), scale)
+    for name in ("ids", "x", "v", "u", "h"):
+        assert np.array_equal(getattr(one.state, name), getattr(two.state, name)), name
 
 
 def test_a_tisph_01_snapshot_restarts_under_the_new_formulation_names(sod_energy, tmp_path):

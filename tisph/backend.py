@@ -100,15 +100,9 @@ serially on the CPU: launching a parallel loop costs about 45 us there, more tha
 over a few thousand particles (benchmarks/README.md)."""
 
 
-def one_thread() -> bool:
-    """Whether Taichi runs on the CPU with a single thread: then every loop may as well be serial
-    (a parallel loop launch costs about 45 us and buys nothing)."""
-    if _active is None or _active.arch != "cpu":
-        return False
-    threads = _active.threads if _active.threads is not None else os.cpu_count()
-    return threads == 1
-
-
 def serial_loops(n: int) -> bool:
-    """Whether the light loops over ``n`` items should be serial (CPU only: small n, or one thread)."""
-    return _active is not None and _active.arch == "cpu" and (n < SERIAL_BELOW or one_thread())
+    """Whether the light loops over ``n`` items should be serial (CPU only, small n).  The choice
+    does not depend on the thread count, nor do the pair loops' (always parallel), so a run
+    compiles the same code on any number of threads, and the fixed order of every sum
+    (tisph.numerics.colouring) makes the runs agree bit for bit (tests/test_restart.py)."""
+    return _active is not None and _active.arch == "cpu" and n < SERIAL_BELOW

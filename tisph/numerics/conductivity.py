@@ -52,9 +52,9 @@ class PriceConductivity:
         self.store.set_constants(alpha_u=self.alpha_u)
 
     @ti.func
-    def pair(self, i, j, dx, r, grad, du):
-        """du_i/dt contribution of j (r > 0); ``grad`` = grad_i Wbar_ij, ``du`` = u_i - u_j (or the
-        difference of the values reconstructed to the pair's midpoint, ``sph.reconstruct``)."""
+    def signal(self, i, j, dx, r):
+        """(rho_ij, the signal speed) of the pair: the mean density and |v_ij . x_ij| / r or
+        sqrt(|P_i - P_j| / rho_ij) (the module docstring), both symmetric in i and j."""
         st = self.store
         rho_ij = 0.5 * (st.rho[i] + st.rho[j])
         vsig = 0.0
@@ -62,4 +62,23 @@ class PriceConductivity:
             vsig = ti.abs((st.vp[i] - st.vp[j]).dot(dx)) / r
         else:
             vsig = ti.sqrt(ti.abs(st.P[i] - st.P[j]) / rho_ij)
+        return rho_ij, vsig
+
+    @ti.func
+    def pair(self, i, j, dx, r, grad, du):
+        """du_i/dt contribution of j (r > 0); ``grad`` = grad_i Wbar_ij, ``du`` = u_i - u_j (or the
+        difference of the values reconstructed to the pair's midpoint, ``sph.reconstruct``)."""
+        st = self.store
+        rho_ij, vsig = self.signal(i, j, dx, r)
         return st.constant("alpha_u") * st.m[j] / rho_ij * vsig * du * grad.dot(dx) / r
+
+    @ti.func
+    def pair_both(self, i, j, dx, r, grad, du):
+        """[i's :meth:`pair`, j's] with the signal speed and the kernel factor computed once: j's is
+        pair(j, i, -dx, r, -grad, -du) to the last bit."""
+        st = self.store
+        rho_ij, vsig = self.signal(i, j, dx, r)
+        alpha_u = st.constant("alpha_u")
+        g = grad.dot(dx)
+        return ti.Vector([alpha_u * st.m[j] / rho_ij * vsig * du * g / r,
+                          alpha_u * st.m[i] / rho_ij * vsig * (-du) * g / r])

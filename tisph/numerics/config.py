@@ -108,6 +108,11 @@ class SimConfig:
     weight_iterations: int = _declared(
         0, "with weight = pressure: further density passes per step, each from the volumes of the last, "
         "towards the fixed point y_i = sum_j P_j V_j(P_j) W_ij (docs/materials.md)", at_least=0)
+    force_pass: str = _declared(
+        "auto", "the force pass and the reconstruction's matrices and slopes: gather (each particle "
+        "sums its pairs, every pair visited from both sides), symmetric (each pair once, its terms "
+        "added to both particles in the fixed order of a block colouring) or auto, symmetric from "
+        "16,384 particles (docs/performance.md)", choices=("auto", "gather", "symmetric"))
     materials: tuple = ()  # the equations of state of materials 0 .. N-1 (tisph.numerics.eos)
 
     def __post_init__(self):

@@ -28,6 +28,7 @@ from typing import Callable, Dict, List
 import taichi as ti
 
 from tisph import backend
+from tisph.numerics.colouring import BlockColouring
 from tisph.numerics.conductivity import PriceConductivity
 from tisph.numerics.eos import table_array
 from tisph.numerics.fields import CARRY_GROUPS
@@ -36,9 +37,26 @@ from tisph.numerics.integrator import Leapfrog
 from tisph.numerics.kernels import get_kernel
 from tisph.numerics.neighbours import NeighbourGrid
 from tisph.numerics.particles import ParticleStore
+from tisph.numerics.symmetric_force import symmetric_force_body
+from tisph.numerics.symmetric_slopes import symmetric_moment_body
 from tisph.numerics.viscosity import MonaghanViscosity
 
 log = logging.getLogger(__name__)
+
+
+SYMMETRIC_FROM = 16384
+"""Particles from which ``sph.force_pass = auto`` takes the symmetric passes.  Measured on 2 cores
+(docs/performance.md): from 28k particles a KH step costs 0.72 - 0.84 of the gather's; at 7k the
+symmetric step ranged from 0.72 to 1.24 of it over four sittings, its colours' parallel loops too
+short for Taichi's thread pool to wake its threads reliably.  A particle count, not the thread
+count, decides, so a run compiles the same code on any number of threads."""
+
+
+def symmetric_or_gather(force_pass: str, n: int) -> str:
+    """The force pass a run of ``n`` particles takes for ``sph.force_pass`` (auto resolved)."""
+    if force_pass != "auto":
+        return force_pass
+    return "symmetric" if n >= SYMMETRIC_FROM else "gather"
 
 
 @dataclass(frozen=True)
@@ -66,6 +84,7 @@ class EngineKey:
     materials: bool = False  # more than one material: a material id per particle (tisph.numerics.eos)
     stiff: bool = False  # a stiffened gas among the materials (p_inf compiled in)
     weight: str = "energy"  # the energy form's volume weight (SimConfig.weight)
+    force_pass: str = "gather"  # or "symmetric": each pair once (SimConfig.force_pass, SYMMETRIC_FROM)
 
     @classmethod
     def of(cls, config, dim: int, n: int, track_candidates: bool = False) -> "EngineKey":
@@ -83,7 +102,8 @@ class EngineKey:
                    gradient=config.gradient, reconstruct=config.reconstruct,
                    conductivity_signal=(config.conductivity_signal if config.conductivity > 0.0
                                         else "pressure"), materials=config.multi_material,
-                   stiff=config.stiff, weight=config.volume_weight)
+                   stiff=config.stiff, weight=config.volume_weight,
+                   force_pass=symmetric_or_gather(config.force_pass, n))
 
 
 @ti.data_oriented
@@ -125,7 +145,6 @@ class Engine:
                       for group in CARRY_GROUPS)
         self.grid = NeighbourGrid(st, track_candidates=key.track_candidates, serial=key.serial, carry=carry)
         self._h_active = ti.field(ti.i8, self.capacity)  # H still moving in the current h iteration
-        self.serial_pairs = backend.one_thread()  # the pair loops too, when there is one thread
         self._shared: Dict[str, object] = {}
         self._build_loops()
 
@@ -183,20 +202,34 @@ class Engine:
 
         if self.key.gradient == "linear" or reconstruct:
             self._moment_gather = grid.make_gather(moment_pair, add, own_support=True)
-        if reconstruct:
+        self.symmetric = self.key.force_pass == "symmetric"
+        if self.symmetric:
+            self.colouring = BlockColouring(grid)
+        if reconstruct and self.symmetric:
+            # the sums of tau and of the slopes' moments each particle receives from the pairs it
+            # is the partner of (tisph.numerics.symmetric_slopes)
+            self.moments = ti.Vector.field(2 * self.key.dim ** 2 + self.key.dim, st.real, self.capacity)
+            self._half_moment_gather = grid.make_half_gather(symmetric_moment_body(self), add)
+        elif reconstruct:
             self._moment_slope_gather = grid.make_gather(moment_slope_pair, add, own_support=True)
+        if reconstruct:
             self._kernel_slope_gather = grid.make_gather(kernel_slope_pair, add, own_support=True)
             self._shock_spread = grid.make_gather(spread_shock, larger)
         if self.key.h_continuous:
             self._continuity_gather = grid.make_gather(continuous_support, larger)
         self._density_gather = grid.make_gather(form.density_pair, add, own_support=form.own_support_density)
-        self._force_gather = grid.make_gather(*self._force_terms(reconstruct))
+        force_body, force_reduce = self._force_terms(reconstruct)
+        if self.symmetric:
+            body = symmetric_force_body(self, reconstruct)
+            self._half_force_gather = grid.make_half_gather(body, force_reduce)
+        else:
+            self._force_gather = grid.make_gather(force_body, force_reduce)
 
     def _force_terms(self, reconstruct: bool):
         """The force pass's pair body (the pair's acceleration, du/dt, signal velocity) and reduction."""
         form, visc, cond, st, d = self.form, self.visc, self.cond, self.store, self.key.dim
         viscous, conducting = self.key.viscous, cond is not None
-        project, limited_sum, shock_factor = self._reconstruction_terms()
+        reconstructed_w, reconstructed_du, shock_factor = self._reconstruction_terms()
 
         @ti.func
         def force_reduce(a, b):
@@ -223,31 +256,22 @@ class Engine:
                 if ti.static(reconstruct):
                     kept = shock_factor(i, j)
                 if ti.static(viscous):
-                    w_visc = w
-                    if ti.static(reconstruct):
-                        slopes = 0.0
-                        if kept > 0.0:  # next to a shock the slopes are not read at all
-                            slopes = limited_sum(project(st.gradv[i], dx, r), project(st.gradv[j], dx, r))
-                        w_visc = w - 0.5 * kept * slopes
+                    w_visc = reconstructed_w(i, j, dx, r, w, kept)
                     if w_visc < 0.0:
                         vij = visc.pair(i, j, dx, r, grad, c_i, c_j, w_visc)
                         for k in ti.static(range(d + 1)):
                             out[k] += vij[k]
                 if ti.static(conducting):
-                    du = st.up[i] - st.up[j]
-                    if ti.static(reconstruct):
-                        slopes = 0.0
-                        if kept > 0.0:
-                            slopes = limited_sum(st.gradu[i].dot(dx), st.gradu[j].dot(dx))
-                        du -= 0.5 * kept * slopes
-                    out[d] += cond.pair(i, j, dx, r, grad, du)
+                    out[d] += cond.pair(i, j, dx, r, grad, reconstructed_du(i, j, dx, kept))
             return out
 
         return force_body, force_reduce
 
     def _reconstruction_terms(self):
-        """The force body's reconstruction to pair midpoints: (project, limited_sum, shock_factor)."""
+        """The force body's reconstruction to pair midpoints: (reconstructed_w, reconstructed_du,
+        shock_factor)."""
         st, d = self.store, self.key.dim
+        reconstruct = self.key.reconstruct == "linear"
 
         @ti.func
         def project(gradient, dx, r):
@@ -284,7 +308,31 @@ class Engine:
             s = ti.max(st.shock_near[i], st.shock_near[j])
             return ti.min(ti.max(2.0 - s / k, 0.0), 1.0)
 
-        return project, limited_sum, shock_factor
+        @ti.func
+        def reconstructed_w(i, j, dx, r, w, kept):
+            """The pair's radial velocity w = v_ij . x_ij / r, less the share ``kept`` of the
+            limited slopes' jump with the reconstruction (symmetric in i and j)."""
+            w_r = w
+            if ti.static(reconstruct):
+                slopes = 0.0
+                if kept > 0.0:  # next to a shock the slopes are not read at all
+                    slopes = limited_sum(project(st.gradv[i], dx, r), project(st.gradv[j], dx, r))
+                w_r = w - 0.5 * kept * slopes
+            return w_r
+
+        @ti.func
+        def reconstructed_du(i, j, dx, kept):
+            """u_i - u_j, less the share ``kept`` of the limited slopes' jump with the
+            reconstruction (antisymmetric in i and j)."""
+            du = st.up[i] - st.up[j]
+            if ti.static(reconstruct):
+                slopes = 0.0
+                if kept > 0.0:
+                    slopes = limited_sum(st.gradu[i].dot(dx), st.gradu[j].dot(dx))
+                du -= 0.5 * kept * slopes
+            return du
+
+        return reconstructed_w, reconstructed_du, shock_factor
 
     def _gradient_pairs(self):
         """The integral approach's pair bodies: (moment_pair, moment_slope_pair, kernel_slope_pair)."""
@@ -352,7 +400,6 @@ class Engine:
         residual = 0.0
         hmax = 0.0
         summed = 0
-        ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):
             ti.atomic_max(hmax, ti.cast(st.h[i], ti.f64))
             if only_active and self._h_active[i] == 0:
@@ -397,11 +444,10 @@ class Engine:
         is visited, and by the triangle inequality no chain of neighbours raises it further.
         """
         st = self.store
-        ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):
             st.scratch[i] = ti.max(st.h_next[i], self._continuity_gather(i, ti.cast(0.0, st.real)))
         residual = 0.0
-        ti.loop_config(serialize=self.serial_pairs)
+        ti.loop_config(serialize=self.key.serial)
         for i in range(st.size()):
             st.h_next[i] = st.scratch[i]
             ti.atomic_max(residual, ti.cast(ti.abs(st.scratch[i] / st.h[i] - 1.0), ti.f64))
@@ -417,7 +463,6 @@ class Engine:
         st = self.store
         d = ti.static(self.key.dim)
         fallbacks = 0
-        ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):
             tot = self._moment_gather(i, ti.Vector([0.0] * (d * d)))
             fallbacks += 1 - self._invert(i, tot, max_condition)
@@ -446,8 +491,7 @@ class Engine:
         st.corr_ok[i] = ti.cast(ok, ti.i8)
         return ok
 
-    @ti.kernel
-    def correction_slope_pass(self, max_condition: ti.f64) -> ti.i32:
+    def correction_slope_pass(self, max_condition: float) -> int:
         """:meth:`correction_pass` and, in the same gather, the slopes of the reconstruction, grad v_i and
         grad u_i = sum_j V_j (f_j - f_i) G_ij with the integral approach's G_ij = C_i x_ji W(r_ij, H_i) (exact
         for linear fields; the kernel's gradient where C_i falls back, in a second gather for those few
@@ -460,48 +504,76 @@ class Engine:
         MNRAS 408, 669, instead use the time derivative of div v), weighted by Balsara's (1995, J. Comput.
         Phys. 121, 357) share of compression in the velocity gradient, so that compression noise inside a
         shear layer does not count as a shock (B = 1 in 1D)."""
+        if self.symmetric:
+            self._clear_moments()
+            self._visit_colours(1)
+            return self._finish_moments(max_condition)
+        return self._gather_correction_slope_pass(max_condition)
+
+    @ti.kernel
+    def _gather_correction_slope_pass(self, max_condition: ti.f64) -> ti.i32:
+        st = self.store
+        d = ti.static(self.key.dim)
+        fallbacks = 0
+        for i in range(st.size()):
+            tot = self._moment_slope_gather(i, ti.Vector([0.0] * (2 * d * d + d)))
+            fallbacks += 1 - self._slopes_from_moments(i, tot, max_condition)
+        return fallbacks
+
+    @ti.kernel
+    def _clear_moments(self):
+        ti.loop_config(serialize=self.key.serial)
+        for i in range(self.store.size()):
+            self.moments[i] = ti.Vector([0.0] * (2 * self.key.dim ** 2 + self.key.dim))
+
+    @ti.kernel
+    def _finish_moments(self, max_condition: ti.f64) -> ti.i32:
+        fallbacks = 0
+        for i in range(self.store.size()):
+            fallbacks += 1 - self._slopes_from_moments(i, self.moments[i], max_condition)
+        return fallbacks
+
+    @ti.func
+    def _slopes_from_moments(self, i, tot, max_condition):
+        """C_i from tau_i, grad v_i and grad u_i from the moments (the kernel's gradient where C_i
+        falls back) and the shock indicator s_i; returns whether C_i was inverted."""
         st = self.store
         d = ti.static(self.key.dim)
         s0 = ti.static(d * d)
-        fallbacks = 0
-        ti.loop_config(serialize=self.serial_pairs)
-        for i in range(st.size()):
-            tot = self._moment_slope_gather(i, ti.Vector([0.0] * (2 * d * d + d)))
-            ok = self._invert(i, tot, max_condition)
-            fallbacks += 1 - ok
-            gv = ti.Vector([0.0] * (d * d))
-            gu = ti.Vector([0.0] * d)
-            if ok == 1:
-                c = st.corr[i]
-                for a in ti.static(range(d)):
-                    for b in ti.static(range(d)):
-                        gv[a * d + b] = 0.0
-                        for e in ti.static(range(d)):
-                            gv[a * d + b] += c[b * d + e] * tot[s0 + a * d + e]
+        ok = self._invert(i, tot, max_condition)
+        gv = ti.Vector([0.0] * (d * d))
+        gu = ti.Vector([0.0] * d)
+        if ok == 1:
+            c = st.corr[i]
+            for a in ti.static(range(d)):
+                for b in ti.static(range(d)):
+                    gv[a * d + b] = 0.0
                     for e in ti.static(range(d)):
-                        gu[a] += c[a * d + e] * tot[s0 + s0 + e]
-            else:
-                kernel_slopes = self._kernel_slope_gather(i, ti.Vector([0.0] * (d * d + d)))
-                for k in ti.static(range(d * d)):
-                    gv[k] = kernel_slopes[k]
-                for k in ti.static(range(d)):
-                    gu[k] = kernel_slopes[d * d + k]
-            st.gradv[i] = gv
-            st.gradu[i] = gu
-            divergence = 0.0
+                        gv[a * d + b] += c[b * d + e] * tot[s0 + a * d + e]
+                for e in ti.static(range(d)):
+                    gu[a] += c[a * d + e] * tot[s0 + s0 + e]
+        else:
+            kernel_slopes = self._kernel_slope_gather(i, ti.Vector([0.0] * (d * d + d)))
+            for k in ti.static(range(d * d)):
+                gv[k] = kernel_slopes[k]
             for k in ti.static(range(d)):
-                divergence += gv[k * d + k]
-            rotation = 0.0  # |curl v| from the antisymmetric part of gv[a * d + b] = dv_a / dx_b
-            if ti.static(d == 2):
-                rotation = ti.abs(gv[2] - gv[1])
-            elif ti.static(d == 3):
-                rotation = ti.sqrt((gv[7] - gv[5]) ** 2 + (gv[2] - gv[6]) ** 2 + (gv[3] - gv[1]) ** 2)
-            compression = ti.max(-divergence, 0.0)
-            s = 0.0
-            if compression > 0.0:  # (0, not 0/0, in a gas at rest with c = 0)
-                s = compression * st.h[i] / st.cs[i] * (compression / (compression + rotation))
-            st.shock[i] = s
-        return fallbacks
+                gu[k] = kernel_slopes[d * d + k]
+        st.gradv[i] = gv
+        st.gradu[i] = gu
+        divergence = 0.0
+        for k in ti.static(range(d)):
+            divergence += gv[k * d + k]
+        rotation = 0.0  # |curl v| from the antisymmetric part of gv[a * d + b] = dv_a / dx_b
+        if ti.static(d == 2):
+            rotation = ti.abs(gv[2] - gv[1])
+        elif ti.static(d == 3):
+            rotation = ti.sqrt((gv[7] - gv[5]) ** 2 + (gv[2] - gv[6]) ** 2 + (gv[3] - gv[1]) ** 2)
+        compression = ti.max(-divergence, 0.0)
+        s = 0.0
+        if compression > 0.0:  # (0, not 0/0, in a gas at rest with c = 0)
+            s = compression * st.h[i] / st.cs[i] * (compression / (compression + rotation))
+        st.shock[i] = s
+        return ok
 
     @ti.kernel
     def shock_pass(self):
@@ -516,19 +588,100 @@ class Engine:
         wherever that exceeds k."""
         st = self.store
         k = st.constant("reconstruct_shock")
-        ti.loop_config(serialize=self.serial_pairs)
+        ti.loop_config(serialize=self.key.serial)
         for i in range(st.size()):
             st.shock_near[i] = st.shock[i]
-        ti.loop_config(serialize=self.serial_pairs)
         for j in range(st.size()):
             if st.shock[j] > k:
                 self._shock_spread(j, 0.0)
 
+    def force_pass(self) -> None:
+        """The pair forces, du/dt and signal velocities: a gather from both sides of every pair, or
+        with ``force_pass = symmetric`` each pair once, colour by colour (tisph.numerics.colouring)."""
+        if self.key.force_pass == "symmetric":
+            self._clear_forces()
+            self._visit_colours(0)
+            self._close_forces()
+        else:
+            self._gather_force_pass()
+
     @ti.kernel
-    def force_pass(self):
+    def _clear_forces(self):
+        st = self.store
+        ti.loop_config(serialize=self.key.serial)
+        for i in range(st.size()):
+            st.acc[i] = ti.Vector([0.0] * self.key.dim)
+            st.udot[i] = 0.0
+            st.vsig[i] = 0.0
+
+    def _visit_colours(self, which: int) -> None:
+        """A symmetric pass, colour by colour (tisph.numerics.colouring): which = 0 the force, 1 the
+        matrices and slopes."""
+        first = 0
+        for blocks in self.colouring.update():
+            if blocks:
+                self._colour_blocks(first, first + blocks, max(1, -(-_SPREAD_ITERATIONS // blocks)), which)
+            first += blocks
+
+    @ti.kernel
+    def _colour_blocks(self, first: ti.i32, last: ti.i32, spread: ti.i32, which: ti.template()):
+        """The blocks first..last-1 of one colour (tisph.numerics.colouring) in parallel, each
+        block's cells and their particles in order: their pairs with every j > i, both shares
+        (:func:`tisph.numerics.symmetric_force.symmetric_force_body`, or with ``which`` = 1
+        :func:`tisph.numerics.symmetric_slopes.symmetric_moment_body`).  Each block is ``spread``
+        iterations of the loop, the first doing its work: Taichi's CPU backend hands a parallel
+        loop to its threads in blocks of iterations, so a loop over a colour's few blocks alone
+        would run on one thread."""
+        col = self.colouring
+        d = ti.static(self.key.dim)
+        for s in range(first * spread, last * spread):
+            if s % spread != 0:
+                continue
+            lo = col.lo[s // spread]
+            hi = col.hi[s // spread]
+            if ti.static(d == 1):
+                for c0 in range(lo[0], hi[0]):
+                    self._symmetric_cell(c0, which)
+            elif ti.static(d == 2):
+                for c0 in range(lo[0], hi[0]):
+                    for c1 in range(lo[1], hi[1]):
+                        self._symmetric_cell(c0 * self.grid.ncell[None][1] + c1, which)
+            else:
+                for c0 in range(lo[0], hi[0]):
+                    for c1 in range(lo[1], hi[1]):
+                        for c2 in range(lo[2], hi[2]):
+                            row = c0 * self.grid.ncell[None][1] + c1
+                            self._symmetric_cell(row * self.grid.ncell[None][2] + c2, which)
+
+    @ti.func
+    def _symmetric_cell(self, c, which: ti.template()):
+        """The particles of cell c in order, each with its half gather, its own share added last."""
+        st, grid = self.store, self.grid
+        d = ti.static(self.key.dim)
+        for i in range(grid.cell_start[c], grid.cell_start[c + 1]):
+            if ti.static(which == 0):
+                tot = self._half_force_gather(i, ti.Vector([0.0] * (d + 2)))
+                a = ti.Vector([0.0] * d)
+                for k in ti.static(range(d)):
+                    a[k] = tot[k]
+                st.acc[i] = st.acc[i] + a
+                st.udot[i] = st.udot[i] + tot[d]
+                st.vsig[i] = ti.max(st.vsig[i], tot[d + 1])
+            else:
+                self.moments[i] = self.moments[i] + self._half_moment_gather(
+                    i, ti.Vector([0.0] * (2 * d * d + d)))
+
+    @ti.kernel
+    def _close_forces(self):
+        st = self.store
+        ti.loop_config(serialize=self.key.serial)
+        for i in range(st.size()):
+            st.vsig[i] = ti.max(st.vsig[i], 2.0 * st.cs[i])
+
+    @ti.kernel
+    def _gather_force_pass(self):
         st = self.store
         d = ti.static(self.key.dim)
-        ti.loop_config(serialize=self.serial_pairs)
         for i in range(st.size()):
             tot = self._force_gather(i, ti.Vector([0.0] * (d + 2)))
             a = ti.Vector([0.0] * d)
@@ -538,6 +691,10 @@ class Engine:
             st.udot[i] = tot[d]
             st.vsig[i] = ti.max(tot[d + 1], 2.0 * st.cs[i])
 
+
+#: Loop iterations a colour of the symmetric force pass spreads its blocks over (at least): 8 of
+#: the CPU backend's blocks of 512 iterations, so that every thread gets blocks.
+_SPREAD_ITERATIONS = 4096
 
 MIN_CAPACITY = 4096
 """Particles a new engine holds at least: every small run (the tests, the tiny rungs of a ladder,

@@ -447,8 +447,18 @@ class NeighbourGrid:
         visit_range = self._range_visitor(body, reduce, own_support)
         return self._window_gather(self._row_visitor(visit_range), own_support)
 
-    def _range_visitor(self, body, reduce, own_support: bool):
-        """The Taichi function folding the pairs of a contiguous range of particles (:meth:`make_gather`)."""
+    def make_half_gather(self, body, reduce):
+        """:meth:`make_gather` over the pairs r_ij < max(H_i, H_j) with j > i only: each unordered
+        pair once, from its particle of the lower index.  Every such pair lies in i's search window
+        (the window's reach covers any support that reaches i's cell), and, the store being sorted
+        by cell, j is in i's cell after it or in another cell of the window (the symmetric passes,
+        :mod:`tisph.numerics.colouring`)."""
+        visit_range = self._range_visitor(body, reduce, False, after=True)
+        return self._window_gather(self._row_visitor(visit_range), False)
+
+    def _range_visitor(self, body, reduce, own_support: bool, after: bool = False):
+        """The Taichi function folding the pairs of a contiguous range of particles (:meth:`make_gather`;
+        ``after``: only the j > i, :meth:`make_half_gather`)."""
         grid, store, track = self, self.store, self.track_candidates
 
         @ti.func
@@ -459,7 +469,10 @@ class NeighbourGrid:
             result = acc
             examined = 0
             hits = 0
-            for j in range(first, last):
+            start = first
+            if ti.static(after):
+                start = ti.max(first, i + 1)
+            for j in range(start, last):
                 dx = xs - store.x[j]
                 if not exact_image:
                     dx = grid.min_image(dx)

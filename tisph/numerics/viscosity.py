@@ -77,10 +77,9 @@ class MonaghanViscosity:
         return div / (div + ti.abs(st.curl[i]) + 1e-4 * c_i / (0.5 * st.h[i]))
 
     @ti.func
-    def pair(self, i, j, dx, r, grad, c_i, c_j, w):
-        """[acc (d), du/dt] of particle i from j; ``w`` = v_ij . x_ij / r, or the reconstructed w^R_ij
-        with sph.reconstruct = linear, already known negative; ``grad`` = grad_i Wbar_ij, the mean of
-        the two supports' gradients (the integral approach's with sph.gradient = linear)."""
+    def pi(self, i, j, c_i, c_j, w):
+        """Pi_ij = -alpha_ij v_sig w / (rho_i + rho_j), v_sig = c_i + c_j - beta w (Monaghan 1997),
+        alpha_ij the mean of the two alpha (the switch) times the mean Balsara factor."""
         st = self.store
         alpha = st.constant("alpha")
         if ti.static(self.switch):
@@ -88,12 +87,38 @@ class MonaghanViscosity:
         if ti.static(self.balsara):
             alpha *= 0.5 * (st.balsara[i] + st.balsara[j])
         vsig = c_i + c_j - st.constant("beta") * w
-        pi_ij = -alpha * vsig * w / (st.rho[i] + st.rho[j])
+        return -alpha * vsig * w / (st.rho[i] + st.rho[j])
+
+    @ti.func
+    def pair(self, i, j, dx, r, grad, c_i, c_j, w):
+        """[acc (d), du/dt] of particle i from j; ``w`` = v_ij . x_ij / r, or the reconstructed w^R_ij
+        with sph.reconstruct = linear, already known negative; ``grad`` = grad_i Wbar_ij, the mean of
+        the two supports' gradients (the integral approach's with sph.gradient = linear)."""
+        st = self.store
+        pi_ij = self.pi(i, j, c_i, c_j, w)
         out = ti.Vector([0.0] * (self.dim + 1))
         a = -st.m[j] * pi_ij * grad
         for k in ti.static(range(self.dim)):
             out[k] = a[k]
         out[self.dim] = 0.5 * st.m[j] * pi_ij * (st.vp[i] - st.vp[j]).dot(grad)
+        return out
+
+    @ti.func
+    def pair_both(self, i, j, dx, r, grad, c_i, c_j, w):
+        """[i's :meth:`pair` (d + 1), j's (d + 1)] with Pi_ij computed once: j's is pair(j, i, -dx, r,
+        -grad, c_j, c_i, w) to the last bit (Pi_ij and w are symmetric in i and j)."""
+        st = self.store
+        pi_ij = self.pi(i, j, c_i, c_j, w)
+        d = ti.static(self.dim)
+        out = ti.Vector([0.0] * (2 * d + 2))
+        a_i = -st.m[j] * pi_ij * grad
+        a_j = -st.m[i] * pi_ij * (-grad)
+        work = (st.vp[i] - st.vp[j]).dot(grad)
+        for k in ti.static(range(d)):
+            out[k] = a_i[k]
+            out[d + 1 + k] = a_j[k]
+        out[d] = 0.5 * st.m[j] * pi_ij * work
+        out[2 * d + 1] = 0.5 * st.m[i] * pi_ij * work
         return out
 
     @ti.kernel

@@ -161,6 +161,19 @@ class SymmetrisedFormulation:
 
 
     @ti.func
+    def force_pair_both(self, i, j, dx, r, gi, gj):
+        """[i's force_pair (d + 1), j's (d + 1)] of one pair for the symmetric force pass
+        (tisph.numerics.symmetric_force): j's is force_pair(j, i, -dx, r, -gj, -gi), the terms the
+        gather computes from j's side.  A formulation may share work between the two."""
+        a = self.force_pair(i, j, dx, r, gi, gj)
+        b = self.force_pair(j, i, -dx, r, -gj, -gi)
+        out = ti.Vector([0.0] * (2 * self.dim + 2))
+        for k in ti.static(range(self.dim + 1)):
+            out[k] = a[k]
+            out[self.dim + 1 + k] = b[k]
+        return out
+
+    @ti.func
     def velocity_sums(self, out, wj, vij, g):
         """Add the pair's share of the div v and curl v sums (slots 2 and 3...) to ``out``."""
         res = out

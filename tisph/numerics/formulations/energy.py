@@ -135,12 +135,50 @@ class EnergySPH(GatherFormulation):
             gm1 = self.gamma_minus_1(i)
             ui = st.up[i]
             uj = st.up[j]
-            f_ij = 1.0 - st.gradh[i] * self.volume_weight(j) / (st.m[j] * uj)
-            f_ji = 1.0 - st.gradh[j] * self.volume_weight(i) / (st.m[i] * ui)
+            f_ij, f_ji = self.gradh_factors(i, j)
             a = -gm1 * st.m[j] * uj * ui * (f_ij / st.q[i] * gi + f_ji / st.q[j] * gj)
             for k in ti.static(range(self.dim)):
                 out[k] = a[k]
             out[self.dim] = gm1 * st.m[j] * uj * ui * f_ij / st.q[i] * (st.vp[i] - st.vp[j]).dot(gi)
+        return out
+
+    @ti.func
+    def gradh_factors(self, i, j):
+        """(f_ij, f_ji) of one gamma: f_ij = 1 - a_i x~_j / (m_j u_j) (the module docstring)."""
+        st = self.store
+        return (1.0 - st.gradh[i] * self.volume_weight(j) / (st.m[j] * st.up[j]),
+                1.0 - st.gradh[j] * self.volume_weight(i) / (st.m[i] * st.up[i]))
+
+    @ti.func
+    def force_pair_both(self, i, j, dx, r, gi, gj):
+        """Both particles' :meth:`force_pair` (the symmetric force pass): with one gamma, f_ij, f_ji,
+        their quotients by q and the pair's vector once (j's terms are force_pair(j, i, -dx, r, -gj,
+        -gi) to the last bit); with several materials or a stored weight, the two calls."""
+        d = ti.static(self.dim)
+        out = ti.Vector([0.0] * (2 * d + 2))
+        if ti.static(self.general or self.weighted):
+            a = self.force_pair(i, j, dx, r, gi, gj)
+            b = self.force_pair(j, i, -dx, r, -gj, -gi)
+            for k in ti.static(range(d + 1)):
+                out[k] = a[k]
+                out[d + 1 + k] = b[k]
+        else:
+            st = self.store
+            gm1 = self.gamma_minus_1(i)
+            ui = st.up[i]
+            uj = st.up[j]
+            f_ij, f_ji = self.gradh_factors(i, j)
+            pair = f_ij / st.q[i] * gi + f_ji / st.q[j] * gj
+            vij = st.vp[i] - st.vp[j]
+            s_i = gm1 * st.m[j] * uj * ui
+            s_j = gm1 * st.m[i] * ui * uj
+            a_i = -s_i * pair
+            a_j = -s_j * (-pair)
+            for k in ti.static(range(d)):
+                out[k] = a_i[k]
+                out[d + 1 + k] = a_j[k]
+            out[d] = s_i * f_ij / st.q[i] * vij.dot(gi)
+            out[2 * d + 1] = s_j * f_ji / st.q[j] * vij.dot(gj)
         return out
 
     @ti.func

@@ -43,3 +43,22 @@ class StandardSPH(SymmetrisedFormulation):
             out[k] = a[k]
         out[self.dim] = 0.5 * st.m[j] * term * (st.vp[i] - st.vp[j]).dot(grad)
         return out
+
+    @ti.func
+    def force_pair_both(self, i, j, dx, r, gi, gj):
+        """Both particles' :meth:`force_pair` with the pressure term and grad_i Wbar_ij once (j's is
+        force_pair(j, i, -dx, r, -gj, -gi) to the last bit: the term is symmetric, j's gradient -grad)."""
+        grad = 0.5 * (gi + gj)
+        st = self.store
+        term = st.P[i] / (st.rho[i] * st.rho[i]) + st.P[j] / (st.rho[j] * st.rho[j])
+        work = (st.vp[i] - st.vp[j]).dot(grad)
+        d = ti.static(self.dim)
+        out = ti.Vector([0.0] * (2 * d + 2))
+        a_i = -st.m[j] * term * grad
+        a_j = -st.m[i] * term * (-grad)
+        for k in ti.static(range(d)):
+            out[k] = a_i[k]
+            out[d + 1 + k] = a_j[k]
+        out[d] = 0.5 * st.m[j] * term * work
+        out[2 * d + 1] = 0.5 * st.m[i] * term * work
+        return out

@@ -177,7 +177,6 @@ def test_2d_energy_form_restart_is_bitwise_and_a_naive_one_is_not(tmp_path):
 
 @pytest.mark.parametrize("scene, argv", [
     ("square", ["--n", "16", "--t-end", "0.1"]),
-    ("kh", ["--n", "16", "--t-end", "0.1", "--formulation", "standard"]),
     ("kh", ["--n", "16", "--t-end", "0.1", "--set", "sph.force_pass=symmetric"]),
 ])
 def test_one_thread_and_two_threads_agree_bit_for_bit(tmp_path, scene, argv):

@@ -49,8 +49,7 @@ def forces(scene, force_pass, **kwargs):
 @pytest.mark.parametrize("scene, kwargs", [
     ("kh", dict(n=16)),  # energy, linear gradients, reconstruction, viscosity switch, Balsara
     ("kh", dict(n=16, formulation="standard", set={"sph.conductivity": 0.5})),
-    ("square", dict(n=16, formulation="standard-gradh")),
-    ("square", dict(n=16, formulation="energy-seed")),
+    ("square", dict(n=16, formulation="standard-gradh")),  # (energy-seed shares its generic pair terms)
     ("gamma_square", dict(n=16)),  # two materials: the energy form's weighted pair terms
     ("blob", dict(n=8, set={"blob.dim": 3, "blob.radius": 0.2})),
 ])

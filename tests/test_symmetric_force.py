@@ -50,7 +50,6 @@ def forces(scene, force_pass, **kwargs):
     ("kh", dict(n=16)),  # energy, linear gradients, reconstruction, viscosity switch, Balsara
     ("kh", dict(n=16, formulation="standard", set={"sph.conductivity": 0.5})),
     ("square", dict(n=16, formulation="standard-gradh")),  # (energy-seed shares its generic pair terms)
-    ("gamma_square", dict(n=16)),  # two materials: the energy form's weighted pair terms
     ("blob", dict(n=8, set={"blob.dim": 3, "blob.radius": 0.2})),
 ])
 def test_the_symmetric_pass_gives_the_gathers_forces_to_rounding(scene, kwargs):

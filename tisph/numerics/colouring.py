@@ -51,6 +51,7 @@ class BlockColouring:
         self.largest = ti.field(grid.store.real, ())
         self.counts = [1]  # blocks per colour, from the last update
         self._layout = None  # (cells per axis, reach per axis) of the stored blocks
+        self._reach_seen = None  # the grid's reach_updates at the last update
 
     @ti.kernel
     def _largest_support(self, n_cells: ti.i32) -> ti.f64:
@@ -61,9 +62,13 @@ class BlockColouring:
         return ti.cast(self.largest[None], ti.f64)
 
     def update(self) -> list:
-        """Group and colour the blocks for the grid's current cells and supports (stored anew only
-        when either changes); returns the number of blocks of each colour."""
+        """Group and colour the blocks for the grid's current cells and supports (nothing to do
+        when the grid's cell supports have not changed since the last call, blocks stored anew only
+        when the layout changes); returns the number of blocks of each colour."""
         grid = self.grid
+        if grid.reach_updates == self._reach_seen:  # the cells' supports are those of the last update
+            return self.counts
+        self._reach_seen = grid.reach_updates
         largest = self._largest_support(grid.n_cells)
         shape = tuple(int(n) for n in grid.shape)
         reach = tuple(math.floor(largest * (1.0 + 1e-6) / (float(grid.box[k]) / shape[k])) + 1

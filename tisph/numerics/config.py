@@ -21,6 +21,14 @@ formulations)."""
 GRADIENTS = ("kernel", "linear")
 RECONSTRUCTIONS = ("none", "linear")
 WEIGHTS = ("auto", "energy", "lagged", "pressure")
+FORCE_PASSES = ("auto", "gather", "symmetric")
+SYMMETRIC_FROM = 16384
+"""Particles from which ``sph.force_pass = auto`` takes the symmetric passes
+(tisph.numerics.engine.symmetric_or_gather).  Measured on 2 cores (docs/performance.md): from 28k
+particles a KH step costs 0.72 - 0.84 of the gather's; at 7k the symmetric step ranged from 0.72
+to 1.24 of it over four sittings, its colours' parallel loops too short for Taichi's thread pool
+to wake its threads reliably.  A particle count, not the thread count, decides, so a run compiles
+the same code on any number of threads."""
 
 
 def _declared(default, help: str, section: str = "sph", **declaration):
@@ -111,8 +119,8 @@ class SimConfig:
     force_pass: str = _declared(
         "auto", "the force pass and the reconstruction's matrices and slopes: gather (each particle "
         "sums its pairs, every pair visited from both sides), symmetric (each pair once, its terms "
-        "added to both particles in the fixed order of a block colouring) or auto, symmetric from "
-        "16,384 particles (docs/performance.md)", choices=("auto", "gather", "symmetric"))
+        f"added to both particles in the fixed order of a block colouring) or auto, symmetric from "
+        f"{SYMMETRIC_FROM:,} particles (docs/performance.md)", choices=FORCE_PASSES)
     materials: tuple = ()  # the equations of state of materials 0 .. N-1 (tisph.numerics.eos)
 
     def __post_init__(self):

@@ -30,6 +30,7 @@ import taichi as ti
 from tisph import backend
 from tisph.numerics.colouring import BlockColouring
 from tisph.numerics.conductivity import PriceConductivity
+from tisph.numerics.config import SYMMETRIC_FROM
 from tisph.numerics.eos import table_array
 from tisph.numerics.fields import CARRY_GROUPS
 from tisph.numerics.formulations import formulation_class
@@ -42,14 +43,6 @@ from tisph.numerics.symmetric_slopes import symmetric_moment_body
 from tisph.numerics.viscosity import MonaghanViscosity
 
 log = logging.getLogger(__name__)
-
-
-SYMMETRIC_FROM = 16384
-"""Particles from which ``sph.force_pass = auto`` takes the symmetric passes.  Measured on 2 cores
-(docs/performance.md): from 28k particles a KH step costs 0.72 - 0.84 of the gather's; at 7k the
-symmetric step ranged from 0.72 to 1.24 of it over four sittings, its colours' parallel loops too
-short for Taichi's thread pool to wake its threads reliably.  A particle count, not the thread
-count, decides, so a run compiles the same code on any number of threads."""
 
 
 def symmetric_or_gather(force_pass: str, n: int) -> str:
@@ -598,21 +591,22 @@ class Engine:
     def force_pass(self) -> None:
         """The pair forces, du/dt and signal velocities: a gather from both sides of every pair, or
         with ``force_pass = symmetric`` each pair once, colour by colour (tisph.numerics.colouring)."""
-        if self.key.force_pass == "symmetric":
+        if self.symmetric:
             self._clear_forces()
             self._visit_colours(0)
-            self._close_forces()
         else:
             self._gather_force_pass()
 
     @ti.kernel
     def _clear_forces(self):
+        """Zero sums for the symmetric force pass; the signal velocity starts at 2 c_i, the floor the
+        gather applies at its end (a maximum: the same number either way)."""
         st = self.store
         ti.loop_config(serialize=self.key.serial)
         for i in range(st.size()):
             st.acc[i] = ti.Vector([0.0] * self.key.dim)
             st.udot[i] = 0.0
-            st.vsig[i] = 0.0
+            st.vsig[i] = 2.0 * st.cs[i]
 
     def _visit_colours(self, which: int) -> None:
         """A symmetric pass, colour by colour (tisph.numerics.colouring): which = 0 the force, 1 the
@@ -670,13 +664,6 @@ class Engine:
             else:
                 self.moments[i] = self.moments[i] + self._half_moment_gather(
                     i, ti.Vector([0.0] * (2 * d * d + d)))
-
-    @ti.kernel
-    def _close_forces(self):
-        st = self.store
-        ti.loop_config(serialize=self.key.serial)
-        for i in range(st.size()):
-            st.vsig[i] = ti.max(st.vsig[i], 2.0 * st.cs[i])
 
     @ti.kernel
     def _gather_force_pass(self):

@@ -83,6 +83,7 @@ class NeighbourGrid:
         # fields together (a parallel loop costs tens of microseconds to launch on the CPU)
         self.staging_vectors = tuple(ti.Vector.field(f.n, f.dtype, f.shape) for f in self.carry_vectors)
         self.staging_scalars = tuple(ti.field(f.dtype, f.shape) for f in self.carry_scalars + self.carry_ints)
+        self.reach_updates = 0  # never reset: a count of the cell supports' changes, for a cache's key
         self.reset()
 
     @property
@@ -434,6 +435,7 @@ class NeighbourGrid:
         if accept_h:
             self._accept_h()
         self._reach(self.n_cells)
+        self.reach_updates += 1  # cell_hmax and cell_reach changed (tisph.numerics.colouring reads it)
 
     # -- the gather loop --------------------------------------------------------------------
     def make_gather(self, body, reduce, own_support: bool = False):

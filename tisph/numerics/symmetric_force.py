@@ -14,6 +14,20 @@ the two sides is its own (``force_pair_both``).
 import taichi as ti
 
 
+@ti.func
+def both_sides(a_i, du_i, a_j, du_j):
+    """[acc_i (d), du_i/dt, acc_j (d), du_j/dt]: the layout of the pair terms of both particles
+    (``force_pair_both``, the viscosity's and the conductivity's ``pair_both``)."""
+    d = ti.static(a_i.n)
+    out = ti.Vector([0.0] * (2 * d + 2))
+    for k in ti.static(range(d)):
+        out[k] = a_i[k]
+        out[d + 1 + k] = a_j[k]
+    out[d] = du_i
+    out[2 * d + 1] = du_j
+    return out
+
+
 def symmetric_force_body(engine, reconstruct: bool):
     """The pair body of the symmetric force pass: adds j's share into store.acc, udot and vsig (plain
     loads and stores, which the colouring keeps private to one thread) and returns i's

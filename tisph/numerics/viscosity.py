@@ -31,6 +31,7 @@ import taichi as ti
 
 from tisph import backend
 from tisph.numerics.particles import ParticleStore
+from tisph.numerics.symmetric_force import both_sides
 
 
 @ti.data_oriented
@@ -109,17 +110,9 @@ class MonaghanViscosity:
         -grad, c_j, c_i, w) to the last bit (Pi_ij and w are symmetric in i and j)."""
         st = self.store
         pi_ij = self.pi(i, j, c_i, c_j, w)
-        d = ti.static(self.dim)
-        out = ti.Vector([0.0] * (2 * d + 2))
-        a_i = -st.m[j] * pi_ij * grad
-        a_j = -st.m[i] * pi_ij * (-grad)
         work = (st.vp[i] - st.vp[j]).dot(grad)
-        for k in ti.static(range(d)):
-            out[k] = a_i[k]
-            out[d + 1 + k] = a_j[k]
-        out[d] = 0.5 * st.m[j] * pi_ij * work
-        out[2 * d + 1] = 0.5 * st.m[i] * pi_ij * work
-        return out
+        return both_sides(-st.m[j] * pi_ij * grad, 0.5 * st.m[j] * pi_ij * work,
+                          -st.m[i] * pi_ij * (-grad), 0.5 * st.m[i] * pi_ij * work)
 
     @ti.kernel
     def _evolve(self, dt: ti.f64):

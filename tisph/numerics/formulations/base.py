@@ -24,6 +24,7 @@ import taichi as ti
 from tisph.numerics.fields import PRESSURE, ParticleField, pressure_a_scale
 from tisph.numerics.kernels import SmoothingKernel
 from tisph.numerics.particles import ParticleStore
+from tisph.numerics.symmetric_force import both_sides
 
 #: The internal-energy density of the energy forms (Makino 2010, eq. 11; P = (gamma - 1) q, eq. 16),
 #: written to snapshots and read back by restarts (a formulation's fields are declared as those of
@@ -163,15 +164,20 @@ class SymmetrisedFormulation:
     @ti.func
     def force_pair_both(self, i, j, dx, r, gi, gj):
         """[i's force_pair (d + 1), j's (d + 1)] of one pair for the symmetric force pass
-        (tisph.numerics.symmetric_force): j's is force_pair(j, i, -dx, r, -gj, -gi), the terms the
-        gather computes from j's side.  A formulation may share work between the two."""
+        (tisph.numerics.symmetric_force).  A formulation may share work between the two sides; this
+        one computes them apart (:meth:`force_pair_twice`)."""
+        return self.force_pair_twice(i, j, dx, r, gi, gj)
+
+    @ti.func
+    def force_pair_twice(self, i, j, dx, r, gi, gj):
+        """force_pair from both sides: j's is force_pair(j, i, -dx, r, -gj, -gi), the terms the gather
+        computes from j's side."""
+        d = ti.static(self.dim)
         a = self.force_pair(i, j, dx, r, gi, gj)
         b = self.force_pair(j, i, -dx, r, -gj, -gi)
-        out = ti.Vector([0.0] * (2 * self.dim + 2))
-        for k in ti.static(range(self.dim + 1)):
-            out[k] = a[k]
-            out[self.dim + 1 + k] = b[k]
-        return out
+        a_i = ti.Vector([a[k] for k in ti.static(range(d))])
+        a_j = ti.Vector([b[k] for k in ti.static(range(d))])
+        return both_sides(a_i, a[d], a_j, b[d])
 
     @ti.func
     def velocity_sums(self, out, wj, vij, g):

@@ -34,6 +34,7 @@ spot of pressure-energy SPH at strong contrasts of u.
 import taichi as ti
 
 from tisph.numerics.formulations.base import ENERGY_DENSITY, GatherFormulation
+from tisph.numerics.symmetric_force import both_sides
 
 
 @ti.data_oriented
@@ -154,14 +155,9 @@ class EnergySPH(GatherFormulation):
         """Both particles' :meth:`force_pair` (the symmetric force pass): with one gamma, f_ij, f_ji,
         their quotients by q and the pair's vector once (j's terms are force_pair(j, i, -dx, r, -gj,
         -gi) to the last bit); with several materials or a stored weight, the two calls."""
-        d = ti.static(self.dim)
-        out = ti.Vector([0.0] * (2 * d + 2))
+        out = ti.Vector([0.0] * (2 * self.dim + 2))
         if ti.static(self.general or self.weighted):
-            a = self.force_pair(i, j, dx, r, gi, gj)
-            b = self.force_pair(j, i, -dx, r, -gj, -gi)
-            for k in ti.static(range(d + 1)):
-                out[k] = a[k]
-                out[d + 1 + k] = b[k]
+            out = self.force_pair_twice(i, j, dx, r, gi, gj)
         else:
             st = self.store
             gm1 = self.gamma_minus_1(i)
@@ -172,13 +168,8 @@ class EnergySPH(GatherFormulation):
             vij = st.vp[i] - st.vp[j]
             s_i = gm1 * st.m[j] * uj * ui
             s_j = gm1 * st.m[i] * ui * uj
-            a_i = -s_i * pair
-            a_j = -s_j * (-pair)
-            for k in ti.static(range(d)):
-                out[k] = a_i[k]
-                out[d + 1 + k] = a_j[k]
-            out[d] = s_i * f_ij / st.q[i] * vij.dot(gi)
-            out[2 * d + 1] = s_j * f_ji / st.q[j] * vij.dot(gj)
+            out = both_sides(-s_i * pair, s_i * f_ij / st.q[i] * vij.dot(gi),
+                             -s_j * (-pair), s_j * f_ji / st.q[j] * vij.dot(gj))
         return out
 
     @ti.func

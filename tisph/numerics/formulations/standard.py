@@ -10,6 +10,7 @@ from __future__ import annotations
 import taichi as ti
 
 from tisph.numerics.formulations.base import SymmetrisedFormulation
+from tisph.numerics.symmetric_force import both_sides
 
 
 @ti.data_oriented
@@ -52,13 +53,5 @@ class StandardSPH(SymmetrisedFormulation):
         st = self.store
         term = st.P[i] / (st.rho[i] * st.rho[i]) + st.P[j] / (st.rho[j] * st.rho[j])
         work = (st.vp[i] - st.vp[j]).dot(grad)
-        d = ti.static(self.dim)
-        out = ti.Vector([0.0] * (2 * d + 2))
-        a_i = -st.m[j] * term * grad
-        a_j = -st.m[i] * term * (-grad)
-        for k in ti.static(range(d)):
-            out[k] = a_i[k]
-            out[d + 1 + k] = a_j[k]
-        out[d] = 0.5 * st.m[j] * term * work
-        out[2 * d + 1] = 0.5 * st.m[i] * term * work
-        return out
+        return both_sides(-st.m[j] * term * grad, 0.5 * st.m[j] * term * work,
+                          -st.m[i] * term * (-grad), 0.5 * st.m[i] * term * work)

@@ -100,8 +100,8 @@ FIRST_IN_GROUP = ("test_report.py",)
 #: are what matters), which the workers' plans balance; any other group counts 2 s.
 GROUP_SECONDS = {"scene-engines": 500, "lattice-engines": 330, "test_materials.py": 72,
                  "test_reconstruction.py": 70, "test_neighbours.py": 34, "test_formulation_table.py": 29,
-                 "test_phase_h.py": 20, "test_render.py": 20, "test_stiffened_gas.py": 17,
-                 "test_engine_pool.py": 12, "test_gui.py": 12, "test_io.py": 8}
+                 "test_phase_h.py": 20, "test_render.py": 20, "test_continuity_weight.py": 20,
+                 "test_stiffened_gas.py": 17, "test_engine_pool.py": 12, "test_gui.py": 12, "test_io.py": 8}
 
 
 def pytest_collection_modifyitems(config, items):

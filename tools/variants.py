@@ -24,6 +24,9 @@ VARIANTS = {
     "energy+lagged": ("energy", {"sph.weight": "lagged", "sph.weight_alpha": 0.0},
                       "the energy form with the lagged volume weight x_j = V_j (sph.weight = lagged, "
                       "sph.weight_alpha = 0; docs/materials.md)"),
+    "energy+continuity": ("energy", {"sph.weight": "continuity"},
+                          "the energy form with a stiffened gas's volume from the continuity equation "
+                          "(sph.weight = continuity; docs/materials.md): cases with a stiffened gas only"),
     "standard+phase": ("standard", {"sph.h_from": "phase"},
                        "standard SPH with H from the phase-weighted number density (sph.h_from = phase)"),
     "standard+linear": ("standard", {"sph.gradient": "linear", "sph.reconstruct": "none"},

@@ -20,7 +20,7 @@ each particle counts 1 / kappa_j, its phase weight (tisph.numerics.phase; energy
 formulations)."""
 GRADIENTS = ("kernel", "linear")
 RECONSTRUCTIONS = ("none", "linear")
-WEIGHTS = ("auto", "energy", "lagged", "pressure")
+WEIGHTS = ("auto", "energy", "lagged", "pressure", "continuity")
 FORCE_PASSES = ("auto", "gather", "symmetric")
 SYMMETRIC_FROM = 16384
 """Particles from which ``sph.force_pass = auto`` takes the symmetric passes
@@ -107,9 +107,10 @@ class SimConfig:
         "auto", "the energy form's volume weight x_j, y_i = sum_j x_j W_ij and V_i = x_i / y_i: auto, "
         "pressure where a material is a stiffened gas, else energy; energy, "
         "(gamma_j - 1) m_j u_j (Makino 2010); lagged, P_j^alpha V_j with P_j and V_j = x_j / y_j from "
-        "the previous step (P_i then from the equation of state at m_i / V_i); or pressure, P_j V_j "
-        "with V_j j's volume at the last pass's smoothed pressure (P_i = y_i; docs/materials.md)",
-        choices=WEIGHTS)
+        "the previous step (P_i then from the equation of state at m_i / V_i); pressure, P_j V_j "
+        "with V_j j's volume at the last pass's smoothed pressure (P_i = y_i); or continuity, a "
+        "stiffened gas's V_j integrated by the continuity equation, x_j = P_j V_j, its P_i from its "
+        "equation of state, the gases' P_i = y_i (docs/materials.md)", choices=WEIGHTS)
     weight_alpha: float = _declared(
         1.0, "with weight = lagged: the exponent alpha of x_j = P_j^alpha V_j (1: the pressure, 0: the "
         "volume alone)", at_least=0.0, at_most=1.0)
@@ -189,6 +190,9 @@ class SimConfig:
         if self.weight not in ("auto", "energy") and self.formulation != "energy":
             raise ValueError(f"{name('weight')} {self.weight!r} is the energy form's, "
                              f"not {self.formulation!r}'s")
+        if self.weight == "continuity" and not self.stiff:
+            raise ValueError(f"{name('weight')} 'continuity' integrates the volumes of stiffened gases, "
+                             f"and this run has none")
         if self.weight_iterations and self.volume_weight != "pressure":
             raise ValueError(f"{name('weight_iterations')} applies to the energy form's {name('weight')} "
                              f"'pressure', not {self.volume_weight!r} ({self.formulation})")

@@ -34,7 +34,7 @@ from tisph.numerics.config import SYMMETRIC_FROM
 from tisph.numerics.eos import table_array
 from tisph.numerics.fields import CARRY_GROUPS
 from tisph.numerics.formulations import formulation_class
-from tisph.numerics.integrator import Leapfrog
+from tisph.numerics.integrator import NOT_FOUND, Leapfrog
 from tisph.numerics.kernels import get_kernel
 from tisph.numerics.neighbours import NeighbourGrid
 from tisph.numerics.particles import ParticleStore
@@ -123,7 +123,7 @@ class Engine:
                                         linear_gradient=key.gradient == "linear",
                                         reconstruct=key.reconstruct == "linear", phase=key.h_from == "phase",
                                         materials=key.materials, stiff=key.stiff,
-                                        weight=key.weight != "energy")
+                                        weight=key.weight != "energy", continuity=key.weight == "continuity")
         self.kernel = get_kernel(key.kernel, key.dim)
         # gamma, eta and the coefficients below are placeholders until configure()
         self.form = form_cls(st, self.kernel, 5.0 / 3.0, 1.2, key.curl, fixed_h=key.fixed_h,
@@ -211,6 +211,8 @@ class Engine:
         if self.key.h_continuous:
             self._continuity_gather = grid.make_gather(continuous_support, larger)
         self._density_gather = grid.make_gather(form.density_pair, add, own_support=form.own_support_density)
+        if self.key.weight == "continuity":
+            self._liquid_rate_gather = grid.make_gather(form.continuity_pair, add, own_support=True)
         force_body, force_reduce = self._force_terms(reconstruct)
         if self.symmetric:
             body = symmetric_force_body(self, reconstruct)
@@ -426,6 +428,21 @@ class Engine:
                 # starts from this H, not from a proposal that failed
                 st.h_next[i] = st.h[i]
         return residual, hmax, summed
+
+    @ti.kernel
+    def continuity_pass(self) -> ti.i64:
+        """The stiffened gases' d ln rho / dt after the force pass (sph.weight = continuity,
+        :meth:`tisph.numerics.formulations.energy.EnergySPH.continuity_pair`); returns the lowest id of
+        a stiffened-gas particle whose pressure is not positive, or -1."""
+        st, form = self.store, self.form
+        bad = ti.i64(NOT_FOUND)
+        for i in range(st.size()):
+            if not form.finish_continuity(i, self._liquid_rate_gather(i, ti.cast(0.0, st.real))):
+                ti.atomic_min(bad, st.ids[i])
+        out = ti.i64(-1)
+        if bad != ti.i64(NOT_FOUND):
+            out = bad
+        return out
 
     @ti.kernel
     def continuous_h(self) -> ti.f64:

@@ -32,7 +32,8 @@ def sound_speed_a_scale(gamma: float) -> float:
 #: The groups the grid's sort carries, in its order: vectors, scalars that outlive a step, ids.
 CARRY_GROUPS = ("kinematic", "persistent", "ids")
 #: The store options a field's allocation can depend on ("always": every store).
-ALLOCATIONS = ("always", "curl", "alpha", "phase", "correction", "reconstruct", "materials", "weight")
+ALLOCATIONS = ("always", "curl", "alpha", "phase", "correction", "reconstruct", "materials", "weight",
+               "continuity")
 
 
 @dataclass(frozen=True)
@@ -105,8 +106,12 @@ PARTICLE_FIELDS = (
       dtype="i32", when="materials", carry="persistent", role="state", comoving=False),
     F("volume", "Volumes V_i of the particles from their last density pass, from which the next pass's "
       "volume weights are taken: x_i / y_i (sph.weight = lagged) or the volume of the particle's "
-      "material at the smoothed pressure (sph.weight = pressure; docs/materials.md)", "Volumes",
+      "material at the smoothed pressure (sph.weight = pressure), or with sph.weight = continuity a "
+      "stiffened gas's volume integrated in time, a gas's x_i / y_i (docs/materials.md)", "Volumes",
       VOLUME, 3.0, when="weight", carry="persistent", role="state"),
+    F("rho_rate", "Rates d ln rho / dt of the stiffened-gas particles' densities from the continuity "
+      "equation that keeps them on their isentropes (sph.weight = continuity, docs/materials.md; 0 for "
+      "gases)", "LogDensityRates", RATE, carry="persistent", role="derived", initial=0.0, when="continuity"),
     F("scratch", "Scratch of the smoothing-length iteration"),
     F("h_next", "The last Newton proposals for the kernel support radii H (the next step starts its "
       "smoothing-length iteration from them)", "KernelSupportProposals", LENGTH, 1.0, role="derived",

@@ -9,6 +9,9 @@ One step of length dt from synchronised (x, v, u, acc, udot):
     (new density and forces from x, vp, up)
     kick   v <- v + acc dt/2,  u <- u + udot dt/2          (guarded)
 
+With sph.weight = continuity a stiffened gas's volume is kicked with u, V <- V exp(-(d ln rho/dt)
+dt/2), and its density predicted as up is (:meth:`Leapfrog.predict_densities`; docs/materials.md).
+
 Time step: dt = min_i min(C_cfl h_i / vsig_i, C_acc sqrt(h_i / |a_i|)), h_i = H_i / 2 and vsig_i
 the largest pair signal velocity (at least 2 c_i).
 
@@ -29,7 +32,8 @@ GUARD_NAMES = ("kick_limit", "u_floor")
 #: What each guard did, for its warning (the module docstring has the rule).
 GUARD_MEANING = {"kick_limit": "a half kick would have lowered u by more than a factor 1/sqrt(2)",
                  "u_floor": "u fell to the energy floor"}
-_NOT_FOUND = 2 ** 62
+#: The "no particle" of the kernels that return the lowest id of a bad particle.
+NOT_FOUND = 2 ** 62
 
 
 class InstabilityError(RuntimeError):
@@ -51,6 +55,8 @@ class Leapfrog:
         self._big = 1e300 if store.real == ti.f64 else 1e30
         # small runs: serial loops launch faster (compiled in)
         self.serial = backend.serial_loops(store.capacity) if serial is None else bool(serial)
+        # sph.weight = continuity: the stiffened gases' volumes are integrated with u (compiled in)
+        self.continuity = store.rho_rate is not None
         self.configure(cfl=cfl, acc_cfl=acc_cfl, u_floor=u_floor)
 
     def configure(self, *, cfl: float, acc_cfl: float, u_floor: float) -> None:
@@ -75,6 +81,30 @@ class Leapfrog:
                 ti.atomic_add(self.guard_count[1], 1)
         return u_new
 
+    @ti.func
+    def _kick_volume(self, i, half_dt):
+        """A stiffened gas's integrated volume (sph.weight = continuity) kicked by half_dt along its
+        d ln rho / dt, V <- V exp(-rate half_dt), positive by construction, and rho = m / V; returns
+        whether V is finite and positive."""
+        st = self.store
+        ok = True
+        if st.material_constant(i, "gamma_p_inf") > 0.0:
+            V = st.volume[i] * ti.exp(-st.rho_rate[i] * half_dt)
+            st.volume[i] = V
+            st.rho[i] = st.m[i] / V
+            ok = V > 0.0 and V < self._big
+        return ok
+
+    @ti.kernel
+    def predict_densities(self, ahead: ti.f64):
+        """The stiffened gases' densities predicted ``ahead`` of their volumes (sph.weight =
+        continuity), rho = m / V exp(rate ahead), as up is u predicted: after the neighbour grid's sort
+        (which carries V and the rate, not rho), before the density pass."""
+        st = self.store
+        for i in range(st.size()):
+            if st.material_constant(i, "gamma_p_inf") > 0.0:
+                st.rho[i] = st.m[i] / st.volume[i] * ti.exp(st.rho_rate[i] * ahead)
+
     @ti.kernel
     def kick_drift(self, dt: ti.f64, predict_h: ti.i32, dt_ratio: ti.f64) -> ti.i64:
         """Opening half kick, drift (with periodic wrap) and the prediction to the new time;
@@ -91,7 +121,7 @@ class Leapfrog:
         The history h_prev is carried with the particles and saved in snapshots.
         """
         st = self.store
-        bad = ti.i64(_NOT_FOUND)
+        bad = ti.i64(NOT_FOUND)
         half_box = st.box_length[None][0]
         for k in ti.static(range(1, self.dim)):
             half_box = ti.min(half_box, st.box_length[None][k])
@@ -113,6 +143,8 @@ class Leapfrog:
             st.u[i] = u
             st.vp[i] = v + st.acc[i] * (0.5 * dt)
             st.up[i] = self._guarded(u, st.udot[i] * (0.5 * dt))
+            if ti.static(self.continuity):
+                ok = ok and self._kick_volume(i, 0.5 * dt)
             if predict_h:
                 h_new = st.h_next[i]
                 h_old = st.h_prev[i]
@@ -127,7 +159,7 @@ class Leapfrog:
             if not (ok and st.h[i] > 0.0 and st.h[i] < half_box):
                 ti.atomic_min(bad, st.ids[i])
         bad_out = ti.i64(-1)
-        if bad != ti.i64(_NOT_FOUND):
+        if bad != ti.i64(NOT_FOUND):
             bad_out = bad
         return bad_out
 
@@ -140,7 +172,7 @@ class Leapfrog:
         """
         st = self.store
         dt_next = ti.cast(self._big, ti.f64)
-        bad = ti.i64(_NOT_FOUND)
+        bad = ti.i64(NOT_FOUND)
         ti.loop_config(serialize=self.serial)
         for i in range(st.size()):
             v = st.v[i] + st.acc[i] * half_dt
@@ -150,6 +182,8 @@ class Leapfrog:
             st.vp[i] = v
             st.up[i] = u
             ok = u > 0.0 and u < self._big
+            if ti.static(self.continuity):
+                ok = ok and self._kick_volume(i, half_dt)
             for k in ti.static(range(self.dim)):
                 ok = ok and ti.abs(st.x[i][k]) < self._big and ti.abs(v[k]) < self._big
             if not ok:
@@ -164,7 +198,7 @@ class Leapfrog:
         for g in ti.static(range(len(GUARD_NAMES))):
             total += self.guard_count[g]
         bad_out = ti.i64(-1)
-        if bad != ti.i64(_NOT_FOUND):
+        if bad != ti.i64(NOT_FOUND):
             bad_out = bad
         return dt_next, bad_out, total
 
@@ -199,6 +233,9 @@ class Leapfrog:
             what = f"non-finite position {x.tolist()} or velocity {v.tolist()}"
         elif not (0.0 < h < half_box):
             what = f"support radius H = {h!r} outside (0, {half_box:g}), half the box"
+        elif self.continuity and not 0.0 < float(self.store.volume.to_numpy()[k]) < self._big:
+            V = float(self.store.volume.to_numpy()[k])
+            what = f"integrated volume V = {V!r} (sph.weight = continuity)"
         else:
             what = f"position {x.tolist()} outside the box"
         raise InstabilityError(f"unstable at step {step}, t = {time:.6g}: particle {bad_id}: {what}")

@@ -44,7 +44,8 @@ class ParticleStore:
 
     def __init__(self, n: int, dim: int, *, fields: tuple = (), curl: bool = False, alpha: bool = False,
                  linear_gradient: bool = False, reconstruct: bool = False, phase: bool = False,
-                 materials: bool = False, stiff: bool = False, weight: bool = False, capacity: int = 0):
+                 materials: bool = False, stiff: bool = False, weight: bool = False, continuity: bool = False,
+                 capacity: int = 0):
         if n <= 0:
             raise ValueError(f"a store needs at least one particle, got {n}")
         if dim not in (1, 2, 3):
@@ -62,12 +63,14 @@ class ParticleStore:
         self._transfers = {}  # names -> (kernel, layout, real columns, int columns)
         self.has_curl = curl
         # stiff: a material table with a stiffened gas (p_inf > 0, tisph.numerics.eos), compiled in;
-        # weight: the energy form's volume weight from stored volumes (sph.weight = lagged or pressure)
+        # weight: the energy form's volume weight from stored volumes (sph.weight = lagged, pressure or
+        # continuity); continuity: the stiffened gases' volumes integrated in time (sph.weight = continuity)
         if stiff and not materials:
             raise ValueError("a stiffened gas needs the material table (a run of several materials)")
         self.stiff = stiff
         allocated = {"always": True, "curl": curl, "alpha": alpha, "phase": phase, "reconstruct": reconstruct,
-                     "correction": linear_gradient or reconstruct, "materials": materials, "weight": weight}
+                     "correction": linear_gradient or reconstruct, "materials": materials, "weight": weight,
+                     "continuity": continuity}
         # with several materials, each one's row of constants (tisph.numerics.eos.TABLE_COLUMNS)
         self.material_table = ti.field(real, (MAX_MATERIALS, len(TABLE_COLUMNS))) if materials else None
         types = {"real": real, "i8": ti.i8, "i32": ti.i32, "i64": ti.i64}

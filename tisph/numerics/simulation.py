@@ -214,9 +214,25 @@ class Simulation:
 
     def _update_volumes(self) -> None:
         """The stored volumes of the lagged and the pressure weights after the force pass, from this
-        pass (docs/materials.md)."""
+        pass; with the continuity weight the stiffened gases' d ln rho / dt, stopping where one's
+        pressure is not positive (docs/materials.md)."""
         if self.config.volume_weight in ("lagged", "pressure"):
             self.engine.form.update_volumes()
+        elif self.config.volume_weight == "continuity":
+            bad = self.engine.continuity_pass()
+            if bad >= 0:
+                self._report_liquid(bad)
+
+    def _report_liquid(self, bad_id: int) -> None:
+        """InstabilityError naming the stiffened-gas particle ``bad_id`` whose pressure (its equation
+        of state's at its integrated density, or the smoothed y_i) is not positive."""
+        a = self.store.arrays(("ids", "rho", "up", "P", "material"))
+        k = int(np.flatnonzero(a["ids"] == bad_id)[0])
+        own = float(self.config.material_table[int(a["material"][k])].pressure(a["rho"][k], a["up"][k]))
+        raise InstabilityError(
+            f"unstable at step {self.stats.steps}, t = {self.time:.6g}: particle {bad_id}: a stiffened gas's "
+            f"pressure is not positive (P = {own:.6g} from its equation of state at rho = {a['rho'][k]:.6g}, "
+            f"smoothed y = {float(a['P'][k]):.6g}), which sph.weight = continuity cannot take")
 
     def _iterate_weights(self) -> None:
         """sph.weight_iterations further density passes, each from the volumes of the last."""
@@ -251,6 +267,8 @@ class Simulation:
         after which H is solved again with them.
         """
         self._neighbours()
+        if self.config.volume_weight == "continuity":
+            self.integrator.predict_densities(0.0)
         self._density()
         self._iterate_weights()
         if self.store.kappa is not None:
@@ -295,6 +313,8 @@ class Simulation:
         self._dt_prev = dt
         self.stats.seconds["integrate"] += _time.perf_counter() - t0
         self._neighbours()
+        if self.config.volume_weight == "continuity":
+            self.integrator.predict_densities(0.5 * dt)
         self._density()
         self._iterate_weights()
         if self.visc is not None:

@@ -76,7 +76,9 @@ class EnergySPH(GatherFormulation):
         """x_j (docs/materials.md, "A liquid among gases"): (gamma_j - 1) m_j u_j, the weight of j in
         Pbar (several materials); with sph.weight = lagged P_j^alpha V_j, P_j of j's material at
         m_j / V_j and u_j, V_j = x_j / y_j of j's last density pass (store.volume); with sph.weight =
-        pressure P_j V_j the same way, V_j j's volume at the last pass's smoothed pressure."""
+        pressure P_j V_j the same way, V_j j's volume at the last pass's smoothed pressure; with
+        sph.weight = continuity P_j V_j of a stiffened gas at its integrated density, a gas's
+        (gamma_j - 1) m_j u_j."""
         st = self.store
         x = 0.0
         if ti.static(self.weight == "lagged"):
@@ -85,6 +87,10 @@ class EnergySPH(GatherFormulation):
         elif ti.static(self.weight == "pressure"):
             V = st.volume[j]
             x = self.eos_pressure(j, st.m[j] / V, st.up[j]) * V
+        elif ti.static(self.weight == "continuity"):
+            x = self.gamma_minus_1(j) * st.m[j] * st.up[j]
+            if self.liquid(j):  # P_j V_j at j's integrated density, predicted to this pass (st.rho)
+                x = self.eos_pressure(j, st.rho[j], st.up[j]) * (st.m[j] / st.rho[j])
         else:
             x = self.gamma_minus_1(j) * st.m[j] * st.up[j]
         return x
@@ -116,6 +122,9 @@ class EnergySPH(GatherFormulation):
             st.P[i] = self.gamma_minus_1(i) * q
         if ti.static(self.weight == "pressure"):  # i's material's density at P_i = y_i and u_i
             st.rho[i] = (q + self.gamma_p_inf(i)) / (self.gamma_minus_1(i) * st.up[i])
+        elif ti.static(self.weight == "continuity"):
+            if not self.liquid(i):  # a gas's density at P_i = y_i; a stiffened gas keeps its own
+                st.rho[i] = q / (self.gamma_minus_1(i) * st.up[i])
         elif ti.static(not self.general):
             st.rho[i] = tot[k + 2]
         a = 0.0
@@ -123,6 +132,12 @@ class EnergySPH(GatherFormulation):
             H = st.h[i]
             a = H / (ti.static(float(self.dim)) * n) * tot[k + 1] / self.omega(H, n, tot[1])
         st.gradh[i] = a
+
+    @ti.func
+    def liquid(self, i):
+        """Whether particle i is a stiffened gas (p_inf > 0), whose volume sph.weight = continuity
+        integrates in time."""
+        return self.gamma_p_inf(i) > 0.0
 
     @ti.func
     def force_pair(self, i, j, dx, r, gi, gj):
@@ -210,6 +225,37 @@ class EnergySPH(GatherFormulation):
             out[k] = a[k]
         out[self.dim] = scale * p_i * (st.vp[i] - st.vp[j]).dot(gi)
         return out
+
+    @ti.func
+    def continuity_pair(self, i, j, dx, r):
+        """j's term in the continuity equation of a stiffened gas i (sph.weight = continuity, over i's
+        own support): x_j f_ij v_ij . grad_i W(r_ij, H_i).  Its sum over j divided by y_i is
+        d ln rho_i / dt = (rho_i / P_i) du_i/dt of the pair terms (:meth:`materials_force_pair`), P_i
+        = x_i rho_i / m_i i's pressure from its equation of state, so (rho_i, u_i) move along i's
+        isentrope, du = P d(rho) / rho^2, to the integrator's accuracy (docs/materials.md)."""
+        term = 0.0
+        if r > 0.0:
+            gi = self.support_gradient(i, dx, r)
+            x_j = self.pressure_weight(j)
+            f_ij = 1.0 - self.store.gradh[i] * self.volume_weight(j) / x_j
+            term = x_j * f_ij * (self.store.vp[i] - self.store.vp[j]).dot(gi)
+        return term
+
+    @ti.func
+    def finish_continuity(self, i, total):
+        """A stiffened gas's d ln rho_i / dt = total / y_i (:meth:`continuity_pair`), a gas's rate 0 and
+        its volume x_i / y_i (for snapshots); returns False where a stiffened gas's weight x_i (its
+        pressure from its equation of state) or its y_i is not positive, which the weight cannot take."""
+        st = self.store
+        ok = True
+        st.rho_rate[i] = 0.0
+        if self.liquid(i):
+            ok = self.pressure_weight(i) > 0.0 and st.P[i] > 0.0
+            if ok:
+                st.rho_rate[i] = total / st.P[i]
+        else:
+            st.volume[i] = self.pressure_weight(i) / st.P[i]
+        return ok
 
     @ti.kernel
     def update_volumes(self):

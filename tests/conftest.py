@@ -69,6 +69,30 @@ _memoise_taichi_front_end()
 backend.init(arch="cpu", precision="f64")
 
 
+@pytest.fixture
+def stop_and_resume(tmp_path, capsys):
+    """``run(scene, argv, steps, resume=())``: the scene's command line ``argv`` (which must write
+    snapshots) to its end, then again stopped after ``steps`` steps and resumed from that run's last
+    snapshot (with the further options ``resume``); returns the last snapshots (tisph.output.io.load)
+    of the uninterrupted run and of the resumed one."""
+    from tisph.apps._cli import main
+    from tisph.output import io
+
+    def last_snapshot(out):
+        return sorted((out / "snapshots").glob("*.hdf5"))[-1]
+
+    def run(scene, argv, steps, resume=()):
+        full, stopped, resumed = tmp_path / "full", tmp_path / "stopped", tmp_path / "resumed"
+        assert main(scene, [*argv, "--out", str(full)]) == 0
+        assert main(scene, [*argv, "--max-steps", str(steps), "--out", str(stopped)]) == 0
+        assert main(scene, ["--restart", str(last_snapshot(stopped)), "--max-steps", "0", "--quiet", *resume,
+                            "--out", str(resumed)]) == 0
+        capsys.readouterr()
+        return io.load(last_snapshot(full)), io.load(last_snapshot(resumed))
+
+    return run
+
+
 #: Test files whose runs build the same engines (tisph.numerics.engine): one pytest-xdist worker runs each
 #: group, so each engine compiles once (``--dist loadgroup``; every other file is its own group).
 SHARED_ENGINES = {

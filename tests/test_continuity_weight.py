@@ -83,21 +83,11 @@ def test_the_drop_keeps_its_initial_error_with_the_integrated_volume(tmp_path):
     assert theirs["max_dP_worst"] > 2.0 * first and abs(theirs["area_error"]) > 1e-5
 
 
-def test_the_integrated_volumes_and_rates_restart_bit_for_bit(tmp_path, capsys):
+def test_the_integrated_volumes_and_rates_restart_bit_for_bit(stop_and_resume):
     """V and d ln rho / dt travel with the snapshot (the volume a state field, the rate a derived one)."""
     argv = ["--n", "100", "--t-end", "4e-6", "--set", "sph.weight=continuity", "--no-frames", "--quiet",
             "--snapshot-dt", "2e-6"]
-    full, stopped, resumed = tmp_path / "full", tmp_path / "stopped", tmp_path / "resumed"
-    assert main(water_air.SCENE, argv + ["--out", str(full)]) == 0
-    assert main(water_air.SCENE, argv + ["--max-steps", "4", "--out", str(stopped)]) == 0
-    last = sorted((stopped / "snapshots").glob("*.hdf5"))[-1]
-    assert main(water_air.SCENE, ["--restart", str(last), "--max-steps", "0", "--quiet", "--out",
-                                  str(resumed)]) == 0
-    capsys.readouterr()
-    from tisph.output import io
-
-    a = io.load(sorted((full / "snapshots").glob("*.hdf5"))[-1])
-    b = io.load(sorted((resumed / "snapshots").glob("*.hdf5"))[-1])
+    a, b = stop_and_resume(water_air.SCENE, argv, 4)
     assert a.time == b.time
     for name in ("x", "v", "u", "volume"):
         assert np.array_equal(getattr(a.state, name), getattr(b.state, name)), name

@@ -180,21 +180,11 @@ def test_more_passes_bring_the_pressure_weight_towards_its_fixed_point():
     assert 0.0 < np.max(np.abs(change[1])) < g * np.max(np.abs(change[0]))
 
 
-def test_a_lagged_volume_weight_restarts_bit_for_bit(tmp_path, capsys):
+def test_a_lagged_volume_weight_restarts_bit_for_bit(stop_and_resume):
     """alpha = 0 (x_j = V_j): the stored volumes travel with the snapshot."""
     argv = ["--n", "100", "--t-end", "4e-6", "--set", "sph.weight=lagged", "--set", "sph.weight_alpha=0",
             "--no-frames", "--quiet", "--snapshot-dt", "2e-6"]
-    full, stopped, resumed = tmp_path / "full", tmp_path / "stopped", tmp_path / "resumed"
-    assert main(water_air.SCENE, argv + ["--out", str(full)]) == 0
-    assert main(water_air.SCENE, argv + ["--max-steps", "20", "--out", str(stopped)]) == 0
-    last = sorted((stopped / "snapshots").glob("*.hdf5"))[-1]
-    assert main(water_air.SCENE, ["--restart", str(last), "--max-steps", "0", "--quiet", "--out",
-                                  str(resumed)]) == 0
-    capsys.readouterr()
-    from tisph.output import io
-
-    a = io.load(sorted((full / "snapshots").glob("*.hdf5"))[-1])
-    b = io.load(sorted((resumed / "snapshots").glob("*.hdf5"))[-1])
+    a, b = stop_and_resume(water_air.SCENE, argv, 20)
     assert a.time == b.time
     for name in ("x", "v", "u", "volume"):
         assert np.array_equal(getattr(a.state, name), getattr(b.state, name)), name

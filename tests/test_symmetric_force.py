@@ -106,24 +106,14 @@ def test_runs_agree_with_the_gather_to_the_summation_order(scene, kwargs, key):
     assert error_s == pytest.approx(error_g, rel=1e-9) and error_g > 0.0
 
 
-def test_a_symmetric_run_restarts_bit_for_bit(tmp_path, capsys):
+def test_a_symmetric_run_restarts_bit_for_bit(stop_and_resume):
     """The colouring follows the grid a restart rebuilds: a run stopped and resumed from its
     snapshot ends where the uninterrupted one does, bit for bit."""
-    from tisph.apps._cli import main
-    from tisph.output import io
     from tisph.scenes import kh
 
     argv = ["--n", "16", "--t-end", "0.06", "--set", "sph.force_pass=symmetric", "--no-frames", "--quiet",
             "--snapshot-dt", "0.03"]
-    full, stopped, resumed = tmp_path / "full", tmp_path / "stopped", tmp_path / "resumed"
-    assert main(kh.SCENE, argv + ["--out", str(full)]) == 0
-    assert main(kh.SCENE, argv + ["--max-steps", "15", "--out", str(stopped)]) == 0
-    last = sorted((stopped / "snapshots").glob("*.hdf5"))[-1]
-    assert main(kh.SCENE, ["--restart", str(last), "--max-steps", "0", "--quiet", "--no-frames",
-                           "--out", str(resumed)]) == 0
-    capsys.readouterr()
-    a = io.load(sorted((full / "snapshots").glob("*.hdf5"))[-1])
-    b = io.load(sorted((resumed / "snapshots").glob("*.hdf5"))[-1])
+    a, b = stop_and_resume(kh.SCENE, argv, 15, resume=["--no-frames"])
     assert a.time == b.time == pytest.approx(0.06)
     for name in ("x", "v", "u", "h"):
         assert np.array_equal(getattr(a.state, name), getattr(b.state, name)), name

@@ -77,3 +77,16 @@ def test_a_run_keeps_its_colour_in_every_profile_panel(tmp_path, monkeypatch):
     colours = {line.get_label(): to_hex(line.get_color()) for line in first.lines}
     assert [to_hex(line.get_color()) for line in q_panel.lines] == [colours["energy"]]
     assert colours["energy"] != colours["standard"]
+
+
+def test_the_l1_errors_are_undefined_over_a_state_with_a_volume_that_is_not_positive():
+    """Volume weights of 1, 1, 2 give the weighted mean |error|; a negative or non-finite volume (the
+    state an unstable run stopped in) gives NaN, null in summary.json, not a number from it."""
+    x = np.array([0.6, 1.0, 1.4])
+    exact = {name: np.zeros(3) for name in ("rho", "P", "v")}
+    fields = {"rho": np.array([1.0, 2.0, 4.0]), "P": np.ones(3), "v": np.zeros(3),
+              "volume": np.array([1.0, 1.0, 2.0])}
+    assert sod.l1_errors(x, fields, exact) == {"L1_rho": 11.0 / 4.0, "L1_P": 1.0, "L1_v": 0.0}
+    for bad in (-1.0, math.nan):
+        fields["volume"][1] = bad
+        assert all(math.isnan(v) for v in sod.l1_errors(x, fields, exact).values())

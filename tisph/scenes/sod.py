@@ -10,6 +10,8 @@ tube (tisph.scenes.gamma_sod) is this scene with a material on each side.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from tisph.analysis.riemann import RiemannState, exact_solution
@@ -71,12 +73,15 @@ def reference(params, scene: str = "sod"):
 
 
 def l1_errors(x, fields, exact, window=WINDOW) -> dict:
-    """Volume-weighted L1 errors of rho, P, v inside ``window``."""
+    """Volume-weighted L1 errors of rho, P, v inside ``window``; NaN (null in summary.json) where a
+    volume is not positive and finite (the state an unstable run stopped in), which weights nothing."""
     sel = (x >= window[0]) & (x <= window[1])
     vol = fields["volume"][sel]
+    defined = bool(np.all(np.isfinite(vol)) and np.all(vol > 0.0))
     out = {}
     for name in ("rho", "P", "v"):
-        out[f"L1_{name}"] = float(np.sum(vol * np.abs(fields[name][sel] - exact[name][sel])) / np.sum(vol))
+        out[f"L1_{name}"] = float(np.sum(vol * np.abs(fields[name][sel] - exact[name][sel])) / np.sum(vol)) \
+            if defined else math.nan
     return out
 
 

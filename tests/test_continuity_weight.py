@@ -56,7 +56,7 @@ def test_the_integrated_volume_keeps_the_liquid_on_its_isentrope(weight, bound):
 def test_the_tube_stops_where_the_rarefied_water_reaches_zero_pressure(tmp_path, capsys):
     """The air beside the contact starts at the smoothed pressure (2.2e8 Pa at n = 500, its own 1e5),
     is thrown ahead of u*, and the stiff water behind it expands past its density at P = 0: the run
-    stops with the diagnostic at step 11 - 12, status unstable, rather than run on a negative weight."""
+    stops with the diagnostic in step 12, status unstable, rather than run on a negative weight."""
     out = tmp_path / "tube"
     assert main(water_air.SCENE, ["--n", "100", "--set", "sph.weight=continuity", "--no-frames", "--quiet",
                                   "--out", str(out)]) == 1

@@ -212,25 +212,26 @@ class Simulation:
         self.engine.force_pass()
         self.stats.seconds["force"] += _time.perf_counter() - t0
 
-    def _update_volumes(self) -> None:
+    def _update_volumes(self, step: int = 0) -> None:
         """The stored volumes of the lagged and the pressure weights after the force pass, from this
         pass; with the continuity weight the stiffened gases' d ln rho / dt, stopping where one's
-        pressure is not positive (docs/materials.md)."""
+        pressure is not positive in the step ``step`` being taken (docs/materials.md)."""
         if self.config.volume_weight in ("lagged", "pressure"):
             self.engine.form.update_volumes()
         elif self.config.volume_weight == "continuity":
             bad = self.engine.continuity_pass()
             if bad >= 0:
-                self._report_liquid(bad)
+                self._report_liquid(bad, step)
 
-    def _report_liquid(self, bad_id: int) -> None:
+    def _report_liquid(self, bad_id: int, step: int) -> None:
         """InstabilityError naming the stiffened-gas particle ``bad_id`` whose pressure (its equation
-        of state's at its integrated density, or the smoothed y_i) is not positive."""
+        of state's at its integrated density, or the smoothed y_i) is not positive, as the integrator
+        names a bad particle (the step being taken, the time it started at)."""
         a = self.store.arrays(("ids", "rho", "up", "P", "material"))
         k = int(np.flatnonzero(a["ids"] == bad_id)[0])
         own = float(self.config.material_table[int(a["material"][k])].pressure(a["rho"][k], a["up"][k]))
         raise InstabilityError(
-            f"unstable at step {self.stats.steps}, t = {self.time:.6g}: particle {bad_id}: a stiffened gas's "
+            f"unstable at step {step}, t = {self.time:.6g}: particle {bad_id}: a stiffened gas's "
             f"pressure is not positive (P = {own:.6g} from its equation of state at rho = {a['rho'][k]:.6g}, "
             f"smoothed y = {float(a['P'][k]):.6g}), which sph.weight = continuity cannot take")
 
@@ -321,7 +322,7 @@ class Simulation:
             # backward Euler over the step with this density pass's div v and c (new time level)
             self.visc.evolve(dt)
         self._forces()
-        self._update_volumes()
+        self._update_volumes(self.stats.steps + 1)
         t0 = _time.perf_counter()
         self.time += dt
         self.stats.steps += 1

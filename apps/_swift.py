@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from tisph.errors import BadInput
+from tisph.params import set_arguments
 
 log = logging.getLogger(__name__)
 
@@ -43,14 +44,9 @@ def export_scene(scene, params, directory: str, quiet: bool = False) -> int:
 def set_up_options(scene, params) -> list:
     """The options that give ``--analyse`` this run's set-up: --n and the scene's own parameters
     that differ from their defaults (a 3D KH slab's box depends on both)."""
-    def text(value):
-        return str(value).lower() if isinstance(value, bool) else str(value)
-
     options = [] if params.is_default("run.n") else ["--n", str(params["run.n"])]
-    for key in params:
-        if key.startswith(scene.name + ".") and not params.is_default(key):
-            options += ["--set", f"{key}={text(params[key])}"]
-    return options
+    return options + set_arguments({key: params[key] for key in params
+                                    if key.startswith(scene.name + ".") and not params.is_default(key)})
 
 
 def analyse_scene(scene, params, args) -> int:

@@ -57,8 +57,9 @@ def table_rows() -> dict:
 
 def row_arguments(settings: dict, t_end) -> list:
     """The command-line options of a row's settings and end time."""
-    args = [arg for key, value in settings.items() for arg in ("--set", f"{key}={value}")]
-    return args + (["--t-end", repr(t_end)] if t_end is not None else [])
+    from tisph.params import set_arguments
+
+    return set_arguments(settings) + (["--t-end", repr(t_end)] if t_end is not None else [])
 
 
 def run_scene(scene: str, formulation: str, out: Path, cache: Path, extra=()) -> dict:

@@ -95,6 +95,17 @@ def plain(value: Any) -> str:
     return str(value)
 
 
+def set_arguments(values: Mapping[str, Any]) -> list:
+    """``--set key=value`` options that give a run exactly ``values`` (floats at full precision,
+    booleans as true / false): for a command line written for another run to repeat."""
+    def exact(value):
+        if isinstance(value, bool):
+            return "true" if value else "false"
+        return value if isinstance(value, str) else repr(value)
+
+    return [arg for key, value in values.items() for arg in ("--set", f"{key}={exact(value)}")]
+
+
 class Parameters(Mapping):
     """An immutable-by-convention mapping "section.key" -> value, created from scene defaults."""
 

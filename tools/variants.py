@@ -68,12 +68,9 @@ def overrides(name: str) -> dict:
 
 def cli_args(name: str) -> list:
     """``--formulation F [--set key=value ...]`` for a scene run of this variant."""
-    argv = ["--formulation", base(name)]
-    for key, value in overrides(name).items():
-        text = (str(value).lower() if isinstance(value, bool)
-                else (value if isinstance(value, str) else repr(value)))
-        argv += ["--set", f"{key}={text}"]
-    return argv
+    from tisph.params import set_arguments
+
+    return ["--formulation", base(name), *set_arguments(overrides(name))]
 
 
 def config_overrides(name: str) -> dict:

@@ -110,7 +110,6 @@ DEFAULT_RESOLUTION = {2: 512, 3: 256}
 DEFAULT_CELL_FRACTION = {2: 1.0, 3: 0.5}
 
 
-
 def slab_geometry(params):
     """3D: the periodic slab (:func:`tisph.ics.kh_slab.slab`) of the run's n, kh.thickness and eta."""
     return slab(params["run.n"], params["kh.thickness"], params["sph.eta"], params["kh.lattice"],
@@ -262,6 +261,7 @@ AMPLITUDE = Diagnostic(
     plot="amplitude.png", summary_key="amplitude", log_y=True, decorate=_mark_references,
     title=lambda ctx: (f"Kelvin-Helmholtz ({ctx.params['kh.variant']}), n = {ctx.params['run.n']}, "
                        f"N = {ctx.runs[0].sim.n}"))
+
 
 def _column_limits(params):
     """3D: the z-projection's limits, those of the slice times L_z for the density (a column
